@@ -1,0 +1,74 @@
+# Two commands on a fresh machine with Python 3.11+ and make:
+#   make lab    create .venv, install environment.txt, start JupyterLab on notebooks/
+#   make test   create/update .venv, add the test oracles, run unit tests + every notebook (nbval)
+# Both are idempotent: installs are keyed on the content of the requirement files.
+
+PYTHON  ?= python3
+VENV    := .venv
+BIN     := $(VENV)/bin
+VPY     := $(BIN)/python
+# Stamp names carry a hash of the files they depend on, so an edit re-installs and nothing else does.
+RUN_KEY  := $(shell cat environment.txt pyproject.toml | sha256sum | cut -c1-16)
+TEST_KEY := $(shell cat environment.txt pyproject.toml tests/reference-requirements.txt | sha256sum | cut -c1-16)
+RUN_STAMP  := $(VENV)/.stamp-runtime-$(RUN_KEY)
+TEST_STAMP := $(VENV)/.stamp-test-$(TEST_KEY)
+PYTEST_ARGS ?=
+NBVAL := --nbval-lax --nbval-current-env --nbval-sanitize-with tests/nbval_sanitize.cfg
+SEEDMAP_JSON := $(VENV)/seedmap-results.json
+LAB_PORT ?= 8888
+
+export MPLBACKEND := Agg
+export PYDEVD_DISABLE_FILE_VALIDATION := 1
+
+.PHONY: lab test unit nbtest notebooks seedmap venv clean help
+
+help:
+	@echo "make lab        start JupyterLab on notebooks/ (creates .venv on first use)"
+	@echo "make test       unit tests + all notebooks under nbval + seed-equation summary"
+	@echo "make notebooks  re-execute every notebook in place (deterministic, normalized)"
+	@echo "make seedmap    which seed equations are checked by a passing test"
+	@echo "make clean      remove .venv and caches"
+
+$(VENV)/pyvenv.cfg:
+	$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 11), "Python 3.11+ is required, found " + sys.version'
+	$(PYTHON) -m venv $(VENV)
+	$(VPY) -m pip install --quiet --upgrade pip
+
+$(RUN_STAMP): $(VENV)/pyvenv.cfg
+	$(VPY) -m pip install --quiet -r environment.txt
+	rm -f $(VENV)/.stamp-runtime-*
+	touch $@
+
+$(TEST_STAMP): $(RUN_STAMP)
+	$(VPY) -m pip install --quiet -r tests/reference-requirements.txt
+	rm -f $(VENV)/.stamp-test-*
+	touch $@
+
+venv: $(RUN_STAMP)
+
+lab: $(RUN_STAMP)
+	$(BIN)/jupyter lab --notebook-dir=notebooks --ip=127.0.0.1 --port=$(LAB_PORT) $(LAB_ARGS)
+
+# The README's test command.  Unit tests and notebooks run in one pytest session;
+# the seed-map line is printed last, from the tests that passed in this run.
+test: $(TEST_STAMP)
+	rm -f $(SEEDMAP_JSON)
+	$(VPY) -m pytest $(NBVAL) --seedmap-json=$(SEEDMAP_JSON) $(PYTEST_ARGS) tests notebooks
+	@$(VPY) -m helpers.seedmap --results $(SEEDMAP_JSON)
+
+unit: $(TEST_STAMP)
+	$(VPY) -m pytest $(PYTEST_ARGS) tests
+
+nbtest: $(RUN_STAMP)
+	$(VPY) -m pytest $(NBVAL) $(PYTEST_ARGS) notebooks
+
+notebooks: $(RUN_STAMP)
+	$(VPY) tests/nbtools.py execute notebooks/*.ipynb
+
+seedmap: $(TEST_STAMP)
+	rm -f $(SEEDMAP_JSON)
+	$(VPY) -m pytest -q -m seed_eq --seedmap-json=$(SEEDMAP_JSON) tests
+	@$(VPY) -m helpers.seedmap --results $(SEEDMAP_JSON) --missing
+
+clean:
+	rm -rf $(VENV) .pytest_cache */__pycache__ *.egg-info

@@ -1,0 +1,93 @@
+"""The widget pattern shared by every notebook.
+
+A widget is three layers:
+
+1. a **pure view** ``view(**params) -> ViewResult``: computes, builds a
+   ``matplotlib.figure.Figure`` and a one-line ``readout``; testable without Jupyter;
+2. :func:`interactive_view`, which wraps the view in ``ipywidgets.interactive``: the
+   callback prints the readout, displays the figure and returns the ``ViewResult``;
+3. slider factories (:func:`int_slider`, :func:`float_slider`, :func:`log_slider`) that
+   always set ``continuous_update=False`` and bound the range to the valid domain.
+
+Tests set ``w.children[i].value`` headlessly and assert on ``w.result`` -- never only on
+the absence of an exception, because ``interactive.update()`` catches exceptions and
+shows them in its output area.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import ipywidgets
+from IPython.display import display
+from matplotlib.figure import Figure
+
+_LAYOUT = {"width": "480px"}
+_STYLE = {"description_width": "140px"}
+
+
+@dataclass
+class ViewResult:
+    """What a widget view returns: the one-line readout, the figure and the data behind it."""
+
+    readout: str
+    figure: Figure
+    data: Any = None
+
+
+def int_slider(description: str, low: int, high: int, value: int, step: int = 1) -> ipywidgets.IntSlider:
+    """An ``IntSlider`` on ``[low, high]`` with ``continuous_update=False``."""
+    if not low <= value <= high:
+        raise ValueError(f"value: {description} default {value} is outside [{low}, {high}]")
+    return ipywidgets.IntSlider(value=value, min=low, max=high, step=step, description=description,
+                                continuous_update=False, layout=_LAYOUT, style=_STYLE)
+
+
+def float_slider(description: str, low: float, high: float, value: float, step: float,
+                 readout_format: str = ".3g") -> ipywidgets.FloatSlider:
+    """A ``FloatSlider`` on ``[low, high]`` with ``continuous_update=False``."""
+    if not low <= value <= high:
+        raise ValueError(f"value: {description} default {value} is outside [{low}, {high}]")
+    return ipywidgets.FloatSlider(value=value, min=low, max=high, step=step, description=description,
+                                  readout_format=readout_format, continuous_update=False,
+                                  layout=_LAYOUT, style=_STYLE)
+
+
+def log_slider(description: str, low_exp: float, high_exp: float, value: float,
+               step: float = 0.1) -> ipywidgets.FloatLogSlider:
+    """A ``FloatLogSlider`` on ``[10**low_exp, 10**high_exp]`` with ``continuous_update=False``.
+
+    Use it for variances and weights (Q, R), which span decades and must stay positive.
+    """
+    if not 10**low_exp <= value <= 10**high_exp:
+        raise ValueError(f"value: {description} default {value} is outside "
+                         f"[1e{low_exp:g}, 1e{high_exp:g}]")
+    return ipywidgets.FloatLogSlider(value=value, base=10, min=low_exp, max=high_exp, step=step,
+                                     description=description, readout_format=".2e",
+                                     continuous_update=False, layout=_LAYOUT, style=_STYLE)
+
+
+def interactive_view(view: Callable[..., ViewResult], **controls) -> ipywidgets.interactive:
+    """Wrap a pure view in ``ipywidgets.interactive``.
+
+    The callback prints ``result.readout`` (one line), displays ``result.figure`` and
+    returns the :class:`ViewResult`, which ``interactive`` keeps as ``.result``.  Every
+    control must have ``continuous_update=False`` where it has that trait, so a slider
+    recomputes once on release rather than on every pixel of a drag.
+    """
+    for name, control in controls.items():
+        if getattr(control, "continuous_update", False):
+            raise ValueError(f"controls: {name} must have continuous_update=False")
+
+    def callback(**params):
+        result = view(**params)
+        if not isinstance(result, ViewResult):
+            raise TypeError(f"view: must return ViewResult, got {type(result).__name__}")
+        print(result.readout)
+        display(result.figure)
+        return result
+
+    callback.__name__ = getattr(view, "__name__", "view")
+    callback.__doc__ = view.__doc__
+    return ipywidgets.interactive(callback, **controls)

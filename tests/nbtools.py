@@ -1,0 +1,99 @@
+"""Execute notebooks in place and normalize them so re-execution gives no diff.
+
+    python tests/nbtools.py execute notebooks/*.ipynb   # what `make notebooks` runs
+    python tests/nbtools.py normalize notebooks/*.ipynb # only strip volatile metadata
+    python tests/nbtools.py check notebooks/*.ipynb     # exit 1 if a notebook is not normalized
+
+Normalization removes what changes from run to run or machine to machine: execution
+timestamps, the Python patch version, the widget state and the random widget model ids.
+A widget's output is replaced by a short text saying to run the cell, because the live
+widget needs a kernel anyway and a stored model id would only show "model not found".
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import os
+import sys
+from pathlib import Path
+
+import nbformat
+
+WIDGET_MIME = "application/vnd.jupyter.widget-view+json"
+WIDGET_PLACEHOLDER = "[interactive widget: run this cell in JupyterLab to use the sliders]"
+KERNELSPEC = {"display_name": "Python 3 (ipykernel)", "language": "python", "name": "python3"}
+LANGUAGE_INFO = {"codemirror_mode": {"name": "ipython", "version": 3}, "file_extension": ".py",
+                 "mimetype": "text/x-python", "name": "python", "nbconvert_exporter": "python",
+                 "pygments_lexer": "ipython3"}
+
+
+def normalize(nb):
+    """Return a normalized copy of notebook ``nb`` (an ``nbformat.NotebookNode``)."""
+    nb = copy.deepcopy(nb)
+    nb.metadata = nbformat.from_dict({"kernelspec": KERNELSPEC, "language_info": LANGUAGE_INFO})
+    count = 0
+    for index, cell in enumerate(nb.cells):
+        cell.metadata.pop("execution", None)
+        cell.metadata.pop("collapsed", None)
+        cell.metadata.pop("scrolled", None)
+        if "id" not in cell or not cell.id:
+            cell.id = f"cell-{index:03d}"
+        if cell.cell_type != "code":
+            continue
+        if cell.outputs or cell.execution_count is not None:
+            count += 1
+            cell.execution_count = count
+        for output in cell.outputs:
+            if "execution_count" in output:
+                output.execution_count = count
+            data = output.get("data")
+            if data and WIDGET_MIME in data:
+                output.data = nbformat.from_dict({"text/plain": WIDGET_PLACEHOLDER})
+                output.metadata = nbformat.from_dict({})
+    return nb
+
+
+def execute(path: Path, timeout: int = 600) -> None:
+    """Run every cell of ``path`` with the current environment's kernel, then normalize."""
+    from nbclient import NotebookClient
+
+    nb = nbformat.read(path, as_version=4)
+    env = {"MPLBACKEND": "module://matplotlib_inline.backend_inline", "PYTHONHASHSEED": "0"}
+    old = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    try:
+        NotebookClient(nb, timeout=timeout, kernel_name="python3",
+                       resources={"metadata": {"path": str(path.parent)}}).execute()
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    nbformat.write(normalize(nb), path)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("action", choices=["execute", "normalize", "check"])
+    parser.add_argument("notebooks", nargs="+", type=Path)
+    args = parser.parse_args(argv)
+    status = 0
+    for path in args.notebooks:
+        if args.action == "execute":
+            print(f"executing {path}", flush=True)
+            execute(path)
+        else:
+            nb = nbformat.read(path, as_version=4)
+            normal = normalize(nb)
+            if args.action == "normalize":
+                nbformat.write(normal, path)
+            elif nbformat.writes(normal) != nbformat.writes(nb):
+                print(f"{path}: not normalized (run `make notebooks`)")
+                status = 1
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
