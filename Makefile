@@ -16,6 +16,8 @@ PYTEST_ARGS ?=
 NBVAL := --nbval-lax --nbval-current-env --nbval-sanitize-with tests/nbval_sanitize.cfg
 SEEDMAP_JSON := $(VENV)/seedmap-results.json
 LAB_PORT ?= 8888
+# JupyterLab refuses to run as root without --allow-root (containers, CI machines).
+ROOT_FLAG := $(if $(filter 0,$(shell id -u)),--allow-root,)
 
 export MPLBACKEND := Agg
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
@@ -47,7 +49,7 @@ $(TEST_STAMP): $(RUN_STAMP)
 venv: $(RUN_STAMP)
 
 lab: $(RUN_STAMP)
-	$(BIN)/jupyter lab --notebook-dir=notebooks --ip=127.0.0.1 --port=$(LAB_PORT) $(LAB_ARGS)
+	$(BIN)/jupyter lab --notebook-dir=notebooks --ip=127.0.0.1 --port=$(LAB_PORT) $(ROOT_FLAG) $(LAB_ARGS)
 
 # The README's test command.  Unit tests and notebooks run in one pytest session;
 # the seed-map line is printed last, from the tests that passed in this run.

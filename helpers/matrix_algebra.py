@@ -31,7 +31,7 @@ from . import numdiff
 from .plotting import new_figure
 from .validation import (as_matrix, as_vector, check_int, check_nonsingular, check_scalar,
                          check_symmetric)
-from .widgets import ViewResult, int_slider, interactive_view
+from .widgets import ViewResult, dropdown, int_slider, interactive_view
 
 # ----------------------------------------------------------------------------------------
 # 1. Operators
@@ -805,7 +805,7 @@ def identity_figure(results, *, title: str = ""):
     results = list(results)
     if not results:
         raise ValueError("results: must contain at least one IdentityResult")
-    fig, ax = new_figure(figsize=(10.0, 0.25 * len(results) + 1.6))
+    fig, ax = new_figure(figsize=(10.0, 0.24 * len(results) + 1.5))
     y = np.arange(len(results))[::-1]
     res = np.array([r.residual for r in results])
     shown = np.log10(np.maximum(res, _FLOOR))
@@ -832,26 +832,37 @@ def identity_figure(results, *, title: str = ""):
     return fig
 
 
-def identity_view(n: int = 4, seed: int = 0) -> ViewResult:
+def identity_view(n: int = 4, seed: int = 0, section: str = "all") -> ViewResult:
     """Pure compute-and-draw step of the identity widget.
+
+    Parameters
+    ----------
+    n, seed : int
+        As in :func:`identity_table`.
+    section : {"all", "A.1", "A.2", "A.3", "A.4"}
+        Which statements to show.
 
     Returns
     -------
     ViewResult
         ``data`` is the list of :class:`IdentityResult`; ``readout`` is one line:
-        parameters, how many identities hold and the largest residual.
+        parameters, how many identities hold and the worst residual relative to its
+        tolerance.
     """
-    results = identity_table(n, seed)
+    if section != "all" and section not in SECTIONS:
+        raise ValueError(f"section: must be 'all' or one of {SECTIONS}, got {section!r}")
+    results = identity_table(n, seed, sections=SECTIONS if section == "all" else (section,))
     worst = max(results, key=lambda r: r.residual / r.tol)
     n_ok = sum(r.ok for r in results)
-    readout = (f"n={n} seed={seed}: {n_ok}/{len(results)} identities hold; "
+    readout = (f"n={n} seed={seed} section={section}: {n_ok}/{len(results)} identities hold; "
                f"worst residual/tolerance {worst.residual / worst.tol:.1e} ({worst.key})")
-    fig = identity_figure(results, title=f"Appendix A identities on random {n}x{n} matrices (seed {seed})")
+    where = "Appendix A" if section == "all" else f"Section {section}"
+    fig = identity_figure(results, title=f"{where} identities on random {n}x{n} matrices (seed {seed})")
     return ViewResult(readout=readout, figure=fig, data=results)
 
 
-def identity_widget(n: int = 4, seed: int = 0):
-    """Sliders for matrix size ``n`` (2..8) and the random ``seed`` (0..99).
+def identity_widget(n: int = 4, seed: int = 0, section: str = "all"):
+    """Sliders for matrix size ``n`` (2..8) and the random ``seed`` (0..99), a section menu.
 
     Returns
     -------
@@ -862,4 +873,5 @@ def identity_widget(n: int = 4, seed: int = 0):
         identity_view,
         n=int_slider("n", 2, N_MAX, n),
         seed=int_slider("seed", 0, 99, seed),
+        section=dropdown("section", ("all",) + SECTIONS, section),
     )

@@ -91,3 +91,12 @@ def interactive_view(view: Callable[..., ViewResult], **controls) -> ipywidgets.
     callback.__name__ = getattr(view, "__name__", "view")
     callback.__doc__ = view.__doc__
     return ipywidgets.interactive(callback, **controls)
+
+
+def dropdown(description: str, options, value) -> ipywidgets.Dropdown:
+    """A ``Dropdown`` over a fixed list of valid choices (a discrete parameter domain)."""
+    options = list(options)
+    if value not in options:
+        raise ValueError(f"value: {description} default {value!r} is not one of {options}")
+    return ipywidgets.Dropdown(options=options, value=value, description=description,
+                               layout=_LAYOUT, style=_STYLE)

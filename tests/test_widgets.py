@@ -16,13 +16,14 @@ def _controls(w):
 def test_identity_widget_defaults_and_domains():
     w = ma.identity_widget()
     c = _controls(w)
-    assert set(c) == {"n", "seed"}
+    assert set(c) == {"n", "seed", "section"}
+    assert list(c["section"].options) == ["all", "A.1", "A.2", "A.3", "A.4"]
     assert (c["n"].min, c["n"].max, c["n"].value) == (2, ma.N_MAX, 4)
     assert (c["seed"].min, c["seed"].max) == (0, 99)
-    assert all(ctrl.continuous_update is False for ctrl in c.values())
+    assert c["n"].continuous_update is False and c["seed"].continuous_update is False
     result = w.result
     assert isinstance(result, widgets.ViewResult) and isinstance(result.figure, Figure)
-    assert result.readout.startswith("n=4 seed=0: 35/35 identities hold")
+    assert result.readout.startswith("n=4 seed=0 section=all: 35/35 identities hold")
 
 
 def test_moving_a_slider_recomputes(capsys):
@@ -31,12 +32,16 @@ def test_moving_a_slider_recomputes(capsys):
     _controls(w)["n"].value = 7
     _controls(w)["seed"].value = 42
     result = w.result
-    assert result.readout.startswith("n=7 seed=42: ")
+    assert result.readout.startswith("n=7 seed=42 section=all: ")
     assert all(r.ok for r in result.data)
     assert len(result.data) == len(ma.IDENTITIES)
-    # the callback printed the readout as its first line
+    _controls(w)["section"].value = "A.2"
+    assert [r.section for r in w.result.data] == ["A.2", "A.2"]
+    assert w.result.readout.startswith("n=7 seed=42 section=A.2: 2/2 identities hold")
+    # the callback printed each readout line
     printed = capsys.readouterr().out.splitlines()
-    assert "n=7 seed=42: " in printed[-2] or any(line.startswith("n=7 seed=42") for line in printed)
+    assert any(line.startswith("n=7 seed=42 section=all: ") for line in printed)
+    assert any(line.startswith("n=7 seed=42 section=A.2: ") for line in printed)
 
 
 def test_view_is_pure_and_figure_labelled():
@@ -61,6 +66,10 @@ def test_sliders_refuse_defaults_outside_domain_and_continuous_update():
         widgets.float_slider("lam", 0.5, 1.0, 0.1, 0.01)
     with pytest.raises(ValueError, match="outside"):
         widgets.log_slider("Q", -3, 3, 1e4)
+    with pytest.raises(ValueError, match="is not one of"):
+        widgets.dropdown("section", ["a", "b"], "c")
+    with pytest.raises(ValueError, match="section: must be 'all'"):
+        ma.identity_view(3, 0, section="A.9")
     assert widgets.log_slider("Q", -3, 3, 1.0).continuous_update is False
     assert widgets.float_slider("lam", 0.5, 1.0, 0.9, 0.01).continuous_update is False
     bad = ipywidgets.IntSlider(value=1, min=0, max=2, continuous_update=True)
