@@ -85,6 +85,7 @@ def summary(checked, *, missing: bool = False) -> str:
 
 
 def main(argv=None) -> int:
+    """Command line: print :func:`summary` of a results file; exit status 1 if it is missing."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--results", type=Path, required=True,
                         help="JSON written by the pytest plugin (--seedmap-json)")
