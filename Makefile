@@ -13,7 +13,8 @@ TEST_KEY := $(shell cat environment.txt pyproject.toml tests/reference-requireme
 RUN_STAMP  := $(VENV)/.stamp-runtime-$(RUN_KEY)
 TEST_STAMP := $(VENV)/.stamp-test-$(TEST_KEY)
 PYTEST_ARGS ?=
-NBVAL := --nbval-lax --nbval-current-env --nbval-sanitize-with tests/nbval_sanitize.cfg
+# A cell that hangs fails after 5 minutes instead of holding CI.
+NBVAL := --nbval-lax --nbval-current-env --nbval-sanitize-with tests/nbval_sanitize.cfg --nbval-cell-timeout=300
 SEEDMAP_JSON := $(VENV)/seedmap-results.json
 LAB_PORT ?= 8888
 # JupyterLab refuses to run as root without --allow-root (containers, CI machines).

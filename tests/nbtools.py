@@ -5,7 +5,8 @@
     python tests/nbtools.py check notebooks/*.ipynb     # exit 1 if a notebook is not normalized
 
 Normalization removes what changes from run to run or machine to machine: execution
-timestamps, the Python patch version, the widget state and the random widget model ids.
+timestamps, the Python patch version, the widget state and the random widget model ids;
+consecutive prints to the same stream are joined (the kernel splits them by timing).
 A widget's output is replaced by a short text saying to run the cell, because the live
 widget needs a kernel anyway and a stored model id would only show "model not found".
 """
@@ -28,6 +29,18 @@ LANGUAGE_INFO = {"codemirror_mode": {"name": "ipython", "version": 3}, "file_ext
                  "pygments_lexer": "ipython3"}
 
 
+def _merge_streams(outputs):
+    """Join consecutive outputs of the same stream: the kernel splits a slow cell's prints by timing."""
+    merged = []
+    for output in outputs:
+        if (output.get("output_type") == "stream" and merged and merged[-1].get("output_type") == "stream"
+                and merged[-1].get("name") == output.get("name")):
+            merged[-1].text = merged[-1].text + output.text
+        else:
+            merged.append(output)
+    return merged
+
+
 def normalize(nb):
     """Return a normalized copy of notebook ``nb`` (an ``nbformat.NotebookNode``)."""
     nb = copy.deepcopy(nb)
@@ -41,6 +54,7 @@ def normalize(nb):
             cell.id = f"cell-{index:03d}"
         if cell.cell_type != "code":
             continue
+        cell.outputs = _merge_streams(cell.outputs)
         if cell.outputs or cell.execution_count is not None:
             count += 1
             cell.execution_count = count

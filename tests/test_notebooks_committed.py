@@ -43,3 +43,12 @@ def test_normalize_replaces_widget_outputs():
     assert "widgets" not in out.metadata
     assert out.cells[0].outputs[0].data == {"text/plain": nbtools.WIDGET_PLACEHOLDER}
     assert out.cells[0].execution_count == 1 and out.cells[0].outputs[0].execution_count == 1
+
+
+def test_normalize_merges_split_streams():
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("print(1); print(2)")])
+    nb.cells[0].outputs = [nbformat.v4.new_output("stream", name="stdout", text="1\n"),
+                           nbformat.v4.new_output("stream", name="stdout", text="2\n"),
+                           nbformat.v4.new_output("stream", name="stderr", text="w\n")]
+    out = nbtools.normalize(nb).cells[0].outputs
+    assert [(o.name, o.text) for o in out] == [("stdout", "1\n2\n"), ("stderr", "w\n")]
