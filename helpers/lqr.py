@@ -1,0 +1,1056 @@
+"""Chapter 5.2-5.8: discrete and continuous LQR, its properties, tracking, LQG, H2 and H-infinity.
+
+Layers:
+
+1. **Checks**: :func:`check_system`, :func:`check_weights`, :func:`is_stabilizable`,
+   :func:`is_detectable`.  Every solver refuses, with a ``ValueError`` naming the cause, a
+   non-square ``A``, a ``B`` of the wrong height, a non-symmetric or indefinite ``Q``/``S``,
+   an ``R`` that is not positive definite, a non-stabilizable ``(A, B)`` or a
+   non-detectable ``(A, Q^{1/2})`` (python-control silently returns ``K = 0`` for ``Q = 0``
+   on a double integrator; we explain why that cannot be optimal *and* stabilizing).
+2. **Discrete LQR** (5.2): the Riccati recursion (5.25)/(5.26) (:func:`dlqr_finite`), the
+   Hamiltonian/costate two-point boundary-value problem of 5.2.2 (:func:`costate_solution`),
+   simulation and cost (:func:`simulate`, :func:`lqr_cost`), the DARE by the structured
+   doubling algorithm (:func:`dare`, the *correct* form of (5.27), which lacks ``+ Q``),
+   the static gain (5.28) (:func:`dlqr`).
+3. **Continuous LQR** (5.3): the Riccati ODE (5.30) integrated backward with ``solve_ivp``
+   (:func:`riccati_ode`), the gain (5.31), the CARE (5.32) by the ordered Schur form of the
+   Hamiltonian (:func:`care`, :func:`lqr`), zero-order-hold sampling (:func:`c2d`).
+4. **Properties, tracking, LQG, H2/H-infinity** (the seed's empty 5.4-5.8):
+   :func:`loop_frequency_response`, :func:`gain_interval`, :func:`phase_margin`;
+   :func:`feedforward_gain`, :func:`integral_lqr`, :func:`tracking_finite`;
+   :func:`kalman_predictor`, :func:`lqg_closed_loop`; :func:`h2_norm`,
+   :func:`hinf_norm_sweep`, :func:`hinf_state_feedback`, :func:`hinf_gamma_bisection`.
+5. **Figures and widgets**: :func:`gains_figure`, :func:`dlqr_view`/:func:`dlqr_widget`,
+   :func:`clqr_view`/:func:`clqr_widget` (log sliders for diagonal Q and R).
+
+Conventions: ``u = -K x`` everywhere (the seed's sign; chapter 6 writes ``u = K x``), cost
+with the seed's factor 1/2, ``S`` is the Riccati matrix (python-control calls it ``S`` in
+``lqr`` and ``X`` in ``care``/``dare``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.integrate
+import scipy.linalg
+
+from .plotting import new_figure
+from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar
+from .widgets import ViewResult, interactive_view, log_slider
+
+# ----------------------------------------------------------------------------------------
+# 1. Checks
+# ----------------------------------------------------------------------------------------
+
+
+def check_system(A, B):
+    """Return ``(A, B)`` as arrays after checking ``A`` is ``n x n`` and ``B`` is ``n x m``."""
+    A = as_matrix("A", A, square=True)
+    B = as_matrix("B", B)
+    if B.shape[0] != A.shape[0]:
+        raise ValueError(f"B: must have {A.shape[0]} rows to match A {A.shape}, got shape {B.shape}")
+    return A, B
+
+
+def check_weights(Q, R, n: int, m: int, S=None, *, S_name: str = "S"):
+    """Check ``Q`` (n x n, symmetric PSD), ``R`` (m x m, symmetric PD) and optionally ``S`` (n x n, PSD)."""
+    Q = as_matrix("Q", Q, shape=(n, n))
+    Q = check_definite("Q", Q, strict=False)
+    R = as_matrix("R", R, shape=(m, m))
+    R = check_definite("R", R, strict=True)
+    if S is None:
+        return Q, R
+    S = as_matrix(S_name, S, shape=(n, n))
+    S = check_definite(S_name, S, strict=False)
+    return Q, R, S
+
+
+def _unstable_modes(A, discrete: bool, margin: float = 1e-9):
+    lam = np.linalg.eigvals(A)
+    bad = np.abs(lam) >= 1 - margin if discrete else lam.real >= -margin
+    return lam[bad]
+
+
+def is_stabilizable(A, B, *, discrete: bool, tol: float = 1e-9) -> bool:
+    """PBH test: ``rank [A - lambda I, B] = n`` for every eigenvalue with ``|lambda| >= 1`` (discrete)
+    or ``Re lambda >= 0`` (continuous)."""
+    A, B = check_system(A, B)
+    n = A.shape[0]
+    for lam in _unstable_modes(A, discrete):
+        M = np.hstack([A - lam * np.eye(n), B])
+        s = np.linalg.svd(M, compute_uv=False)
+        if s[-1] <= tol * max(1.0, s[0]):
+            return False
+    return True
+
+
+def is_detectable(A, C, *, discrete: bool, tol: float = 1e-9) -> bool:
+    """``(A, C)`` is detectable iff ``(A^T, C^T)`` is stabilizable."""
+    A = as_matrix("A", A, square=True)
+    C = as_matrix("C", C, shape=(None, A.shape[0]))
+    return is_stabilizable(A.T, C.T, discrete=discrete, tol=tol)
+
+
+def sqrt_psd(Q) -> np.ndarray:
+    """A factor ``C`` with ``C^T C = Q`` for symmetric PSD ``Q`` (rows of zero eigenvalues dropped)."""
+    Q = check_definite("Q", Q, strict=False)
+    w, V = np.linalg.eigh(Q)
+    keep = w > 1e-12 * max(1.0, float(np.max(np.abs(w))))
+    if not np.any(keep):
+        return np.zeros((1, Q.shape[0]))
+    return (V[:, keep] * np.sqrt(w[keep])).T
+
+
+def _check_lqr(A, B, Q, R, discrete: bool):
+    A, B = check_system(A, B)
+    n, m = B.shape
+    Q, R = check_weights(Q, R, n, m)
+    kind = "|lambda| >= 1" if discrete else "Re(lambda) >= 0"
+    if not is_stabilizable(A, B, discrete=discrete):
+        raise ValueError(f"A, B: (A, B) is not stabilizable: an eigenvalue of A with {kind} is not "
+                         "reachable from B, so no gain K makes the closed loop stable")
+    if not is_detectable(A, sqrt_psd(Q), discrete=discrete):
+        modes = ", ".join(f"{complex(l):.3g}" for l in _unstable_modes(A, discrete))
+        raise ValueError(f"Q: (A, Q^1/2) is not detectable: a mode of A with {kind} (eigenvalues {modes}) "
+                         "is not penalised by Q, so the cost does not see it and the optimal gain need not "
+                         "stabilise it (python-control returns a non-stabilizing K here, e.g. K = 0 for Q = 0)")
+    return A, B, Q, R
+
+
+# ----------------------------------------------------------------------------------------
+# 2. Discrete LQR
+# ----------------------------------------------------------------------------------------
+
+
+@dataclass
+class FiniteHorizon:
+    """Result of :func:`dlqr_finite`: ``S[k]`` for ``k = 0..N`` and ``K[k]`` for ``k = 0..N-1``."""
+
+    S: np.ndarray
+    K: np.ndarray
+
+
+def _stack(name, M, N, shape):
+    M = np.asarray(M, dtype=float)
+    if M.ndim == 2:
+        M = as_matrix(name, M, shape=shape)
+        return np.broadcast_to(M, (N,) + M.shape)
+    if M.ndim != 3 or M.shape[0] != N:
+        raise ValueError(f"{name}: must be a matrix or a stack of N = {N} matrices, got shape {M.shape}")
+    for k in range(N):
+        as_matrix(f"{name}[{k}]", M[k], shape=shape)
+    return M
+
+
+def dlqr_finite(A, B, Q, R, S_N, N: int) -> FiniteHorizon:
+    """Finite-horizon discrete LQR: the backward Riccati recursion (5.25) and gains (5.26).
+
+    ``S_N`` given; for ``k = N-1, ..., 0``::
+
+        K(k) = (B^T S_{k+1} B + R)^{-1} B^T S_{k+1} A                   (5.26)
+        S_k  = A^T (S_{k+1} - S_{k+1} B (B^T S_{k+1} B + R)^{-1} B^T S_{k+1}) A + Q   (5.25)
+             = A^T S_{k+1} (A - B K(k)) + Q
+
+    and the optimal cost from ``x(0)`` is ``1/2 x(0)^T S_0 x(0)``.  Each step is a few
+    BLAS-3 products and one Cholesky solve; the only Python loop is over ``k``.
+    ``A``, ``B``, ``Q``, ``R`` may be single matrices or stacks of ``N`` (time-varying).
+    No stabilizability check is made: a finite horizon is well defined for any ``(A, B)``.
+    """
+    N = check_int("N", N, low=1)
+    A0 = np.asarray(A, dtype=float)
+    B0 = np.asarray(B, dtype=float)
+    A2 = A0 if A0.ndim == 2 else A0[0]
+    B2 = B0 if B0.ndim == 2 else B0[0]
+    A2, B2 = check_system(A2, B2)
+    n, m = B2.shape
+    As = _stack("A", A0, N, (n, n))
+    Bs = _stack("B", B0, N, (n, m))
+    Qs = _stack("Q", Q, N, (n, n))
+    Rs = _stack("R", R, N, (m, m))
+    check_weights(Qs[0], Rs[0], n, m)
+    if np.asarray(Q).ndim == 3 or np.asarray(R).ndim == 3:
+        for k in range(N):
+            check_weights(Qs[k], Rs[k], n, m)
+    S_N = check_definite("S_N", as_matrix("S_N", S_N, shape=(n, n)), strict=False)
+    S = np.empty((N + 1, n, n))
+    K = np.empty((N, m, n))
+    S[N] = S_N
+    for k in range(N - 1, -1, -1):
+        Ak, Bk, Sk1 = As[k], Bs[k], S[k + 1]
+        SB = Sk1 @ Bk
+        M = Bk.T @ SB + Rs[k]
+        K[k] = scipy.linalg.solve(M, SB.T @ Ak, assume_a="pos")
+        Sk = Ak.T @ (Sk1 @ Ak - SB @ K[k]) + Qs[k]
+        S[k] = 0.5 * (Sk + Sk.T)
+    return FiniteHorizon(S, K)
+
+
+def dlqr_finite_loops(A, B, Q, R, S_N, N: int):
+    """The same recursion as :func:`dlqr_finite` written with plain Python loops over matrix
+    elements (no NumPy linear algebra).  Only the benchmark reference; do not use it."""
+    A = [list(map(float, r)) for r in np.asarray(A)]
+    B = [list(map(float, r)) for r in np.asarray(B)]
+    Q = [list(map(float, r)) for r in np.asarray(Q)]
+    R = [list(map(float, r)) for r in np.asarray(R)]
+    S = [list(map(float, r)) for r in np.asarray(S_N)]
+    n, m = len(A), len(B[0])
+
+    def mm(X, Y):
+        return [[sum(X[i][k] * Y[k][j] for k in range(len(Y))) for j in range(len(Y[0]))] for i in range(len(X))]
+
+    def tr(X):
+        return [list(r) for r in zip(*X)]
+
+    def solve(M, Y):  # Gauss-Jordan without pivoting (M is SPD)
+        M = [row[:] + y[:] for row, y in zip(M, Y)]
+        p = len(M)
+        for i in range(p):
+            piv = M[i][i]
+            M[i] = [v / piv for v in M[i]]
+            for r in range(p):
+                if r != i:
+                    f = M[r][i]
+                    M[r] = [a - f * b for a, b in zip(M[r], M[i])]
+        return [row[p:] for row in M]
+
+    Ks = []
+    for _ in range(N):
+        SB = mm(S, B)
+        M = mm(tr(B), SB)
+        M = [[M[i][j] + R[i][j] for j in range(m)] for i in range(m)]
+        K = solve(M, mm(tr(SB), A))
+        SA = mm(S, A)
+        SBK = mm(SB, K)
+        S = mm(tr(A), [[SA[i][j] - SBK[i][j] for j in range(n)] for i in range(n)])
+        S = [[S[i][j] + Q[i][j] for j in range(n)] for i in range(n)]
+        Ks.append(K)
+    return np.array(S), np.array(Ks[::-1])
+
+
+def simulate(A, B, K, x0, N: int | None = None):
+    """Closed loop ``x(k+1) = A x(k) + B u(k)``, ``u(k) = -K(k) x(k)``.
+
+    ``K`` is one gain (then ``N`` is required) or a stack of ``N`` gains.
+
+    Returns
+    -------
+    x : ndarray, shape (N+1, n)
+    u : ndarray, shape (N, m)
+    """
+    A, B = check_system(A, B)
+    n, m = B.shape
+    K = np.asarray(K, dtype=float)
+    if K.ndim == 2:
+        N = check_int("N", N, low=1)
+        K = np.broadcast_to(as_matrix("K", K, shape=(m, n)), (N, m, n))
+    elif K.ndim != 3 or K.shape[1:] != (m, n):
+        raise ValueError(f"K: must be ({m}, {n}) or a stack (N, {m}, {n}), got shape {K.shape}")
+    N = K.shape[0]
+    x0 = as_vector("x0", x0, size=n)
+    x = np.empty((N + 1, n))
+    u = np.empty((N, m))
+    x[0] = x0
+    for k in range(N):
+        u[k] = -K[k] @ x[k]
+        x[k + 1] = A @ x[k] + B @ u[k]
+    return x, u
+
+
+def lqr_cost(x, u, Q, R, S_N=None) -> float:
+    """``J = 1/2 x(N)^T S_N x(N) + 1/2 sum_k (x^T Q x + u^T R u)`` (5.24 with the LQR terms)."""
+    x = np.asarray(x, float)
+    u = np.asarray(u, float)
+    N = u.shape[0]
+    J = 0.5 * np.einsum("ki,ij,kj->", x[:N], Q, x[:N]) + 0.5 * np.einsum("ki,ij,kj->", u, R, u)
+    if S_N is not None:
+        J += 0.5 * float(x[N] @ S_N @ x[N])
+    return float(J)
+
+
+def costate_solution(A, B, Q, R, S_N, N: int, x0):
+    """Solve the Hamiltonian conditions of 5.2.2 for the LQR as one linear system.
+
+    With ``H^k = 1/2 (x^T Q x + u^T R u) + lambda_{k+1}^T (A x + B u)`` the conditions are::
+
+        x(k+1)  = A x(k) + B u(k)                k = 0..N-1   (state, (5.23))
+        lambda_k = A^T lambda_{k+1} + Q x(k)      k = 1..N-1   (costate)
+        0        = B^T lambda_{k+1} + R u(k)      k = 0..N-1   (stationarity)
+        lambda_N = S_N x(N)                                    (boundary, phi = 1/2 x^T S_N x)
+
+    The unknowns ``x(1..N)``, ``u(0..N-1)``, ``lambda(1..N)`` are solved together (no
+    Riccati equation is used), which is the independent check of (5.25)/(5.26).
+
+    Returns
+    -------
+    x : (N+1, n), u : (N, m), lam : (N+1, n) with ``lam[0]`` from the costate equation at k = 0.
+    """
+    A, B = check_system(A, B)
+    n, m = B.shape
+    Q, R, S_N = check_weights(Q, R, n, m, S_N, S_name="S_N")
+    N = check_int("N", N, low=1)
+    x0 = as_vector("x0", x0, size=n)
+    nx, nu = N * n, N * m
+    size = 2 * nx + nu
+    ix = lambda k: slice((k - 1) * n, k * n)  # noqa: E731  x(k), k = 1..N
+    iu = lambda k: slice(nx + k * m, nx + (k + 1) * m)  # noqa: E731  u(k), k = 0..N-1
+    il = lambda k: slice(nx + nu + (k - 1) * n, nx + nu + k * n)  # noqa: E731  lambda_k, k = 1..N
+    M = np.zeros((size, size))
+    rhs = np.zeros(size)
+    row = 0
+    for k in range(N):  # state
+        r = slice(row, row + n)
+        M[r, ix(k + 1)] = np.eye(n)
+        M[r, iu(k)] = -B
+        if k == 0:
+            rhs[r] = A @ x0
+        else:
+            M[r, ix(k)] = -A
+        row += n
+    for k in range(1, N):  # costate
+        r = slice(row, row + n)
+        M[r, il(k)] = np.eye(n)
+        M[r, il(k + 1)] = -A.T
+        M[r, ix(k)] = -Q
+        row += n
+    for k in range(N):  # stationarity
+        r = slice(row, row + m)
+        M[r, il(k + 1)] = B.T
+        M[r, iu(k)] = R
+        row += m
+    r = slice(row, row + n)  # boundary
+    M[r, il(N)] = np.eye(n)
+    M[r, ix(N)] = -S_N
+    z = np.linalg.solve(M, rhs)
+    x = np.vstack([x0, z[:nx].reshape(N, n)])
+    u = z[nx:nx + nu].reshape(N, m)
+    lam = np.vstack([np.zeros(n), z[nx + nu:].reshape(N, n)])
+    lam[0] = A.T @ lam[1] + Q @ x0
+    return x, u, lam
+
+
+def dare_residual(S, A, B, Q, R, *, form: str = "correct") -> float:
+    """Relative residual of the DARE at ``S``.
+
+    ``form="correct"``: ``S = A^T (S - S B (B^T S B + R)^{-1} B^T S) A + Q`` (the fixed
+    point of (5.25)).  ``form="seed"``: the seed's (5.27), the same without ``+ Q``.
+    """
+    S = as_matrix("S", S, square=True)
+    A, B = check_system(A, B)
+    SB = S @ B
+    rhs = A.T @ (S - SB @ np.linalg.solve(B.T @ SB + R, SB.T)) @ A
+    if form == "correct":
+        rhs = rhs + Q
+    elif form != "seed":
+        raise ValueError(f"form: must be 'correct' or 'seed', got {form!r}")
+    return float(np.linalg.norm(S - rhs) / max(1.0, np.linalg.norm(S)))
+
+
+def dare(A, B, Q, R, *, tol: float = 1e-13, max_iter: int = 200) -> np.ndarray:
+    """Stabilizing solution of the discrete algebraic Riccati equation (the correct (5.27)).
+
+    ``S = A^T (S - S B (B^T S B + R)^{-1} B^T S) A + Q`` -- the seed's (5.27) omits ``+ Q``
+    (then ``S = 0`` always solves it).  Solved by the structured doubling algorithm
+    (Chu, Fan & Lin 2005)::
+
+        A_{k+1} = A_k (I + G_k H_k)^{-1} A_k
+        G_{k+1} = G_k + A_k (I + G_k H_k)^{-1} G_k A_k^T
+        H_{k+1} = H_k + A_k^T H_k (I + G_k H_k)^{-1} A_k,
+
+    ``A_0 = A``, ``G_0 = B R^{-1} B^T``, ``H_0 = Q``; ``H_k -> S`` quadratically.  It
+    doubles the horizon of the recursion (5.25) at every step (``H_k`` is ``S_0`` of a
+    horizon ``2^k`` with ``S_N = 0``), needs no inverse of ``A`` and is independent of the
+    QZ method inside ``scipy.linalg.solve_discrete_are``.
+
+    Raises
+    ------
+    ValueError
+        For bad shapes/weights, non-stabilizable ``(A, B)``, non-detectable ``(A, Q^1/2)``
+        or no convergence.
+    """
+    A, B, Q, R = _check_lqr(A, B, Q, R, discrete=True)
+    n = A.shape[0]
+    Ak, Gk, Hk = A.copy(), B @ np.linalg.solve(R, B.T), Q.copy()
+    I = np.eye(n)
+    for _ in range(max_iter):
+        W = I + Gk @ Hk
+        V1 = np.linalg.solve(W, Ak)
+        V2 = np.linalg.solve(W, Gk)
+        H_new = Hk + Ak.T @ Hk @ V1
+        G_new = Gk + Ak @ V2 @ Ak.T
+        Ak = Ak @ V1
+        H_new, Gk = 0.5 * (H_new + H_new.T), 0.5 * (G_new + G_new.T)
+        done = np.linalg.norm(H_new - Hk) <= tol * max(1.0, np.linalg.norm(H_new))
+        Hk = H_new
+        if done:
+            break
+    else:
+        raise ValueError(f"max_iter: the doubling iteration did not converge in {max_iter} steps")
+    return Hk
+
+
+def dlqr_gain(A, B, R, S) -> np.ndarray:
+    """Static gain (5.28): ``K_inf = (B^T S B + R)^{-1} B^T S A``."""
+    SB = S @ B
+    return scipy.linalg.solve(B.T @ SB + R, SB.T @ A, assume_a="pos")
+
+
+def dlqr(A, B, Q, R):
+    """Infinite-horizon discrete LQR: ``(K, S, eigenvalues of A - B K)``, python-control's order."""
+    S = dare(A, B, Q, R)
+    A, B = check_system(A, B)
+    K = dlqr_gain(A, B, np.asarray(R, float), S)
+    return K, S, np.linalg.eigvals(A - B @ K)
+
+
+def spectral_radius(M) -> float:
+    """``max |lambda_i(M)|``; a discrete closed loop is asymptotically stable iff it is < 1."""
+    return float(np.max(np.abs(np.linalg.eigvals(as_matrix("M", M, square=True)))))
+
+
+# ----------------------------------------------------------------------------------------
+# 3. Continuous LQR
+# ----------------------------------------------------------------------------------------
+
+
+def riccati_rhs(S, A, B, Q, R) -> np.ndarray:
+    """``dS/dt`` from (5.30): ``-(A^T S + S A - S B R^{-1} B^T S + Q)``."""
+    SB = S @ B
+    return -(A.T @ S + S @ A - SB @ np.linalg.solve(R, SB.T) + Q)
+
+
+def riccati_ode(A, B, Q, R, S_T, T: float, num: int = 201, *, rtol: float = 1e-10, atol: float = 1e-12):
+    """Integrate the Riccati differential equation (5.30) backward from ``S(T) = S_T`` to ``t = 0``.
+
+    Uses ``scipy.integrate.solve_ivp`` (DOP853) in reversed time.
+
+    Returns
+    -------
+    t : ndarray, shape (num,)
+        Increasing times in ``[0, T]``.
+    S : ndarray, shape (num, n, n)
+        ``S(t)``.  ``K(t) = R^{-1} B^T S(t)`` is (5.31), see :func:`clqr_gain`.
+    """
+    A, B = check_system(A, B)
+    n, m = B.shape
+    Q, R, S_T = check_weights(Q, R, n, m, S_T, S_name="S_T")
+    T = check_scalar("T", T, low=0.0, low_open=True)
+    num = check_int("num", num, low=2)
+    t = np.linspace(0.0, T, num)
+
+    def f(_t, s):
+        S = s.reshape(n, n)
+        return riccati_rhs(0.5 * (S + S.T), A, B, Q, R).ravel()
+
+    sol = scipy.integrate.solve_ivp(f, (T, 0.0), S_T.ravel(), method="DOP853", t_eval=t[::-1],
+                                    rtol=rtol, atol=atol)
+    if not sol.success:
+        raise ValueError(f"T: the backward integration of (5.30) failed: {sol.message}")
+    S = sol.y.T[::-1].reshape(num, n, n)
+    return t, 0.5 * (S + np.transpose(S, (0, 2, 1)))
+
+
+def clqr_gain(B, R, S) -> np.ndarray:
+    """(5.31): ``K = R^{-1} B^T S`` for one ``S`` or a stack of them (then returns a stack)."""
+    S = np.asarray(S, float)
+    if S.ndim == 2:
+        return np.linalg.solve(R, B.T @ S)
+    return np.linalg.solve(R, np.einsum("ji,kjl->kil", B, S))
+
+
+def care_residual(S, A, B, Q, R) -> float:
+    """Relative residual of (5.32): ``||A^T S + S A - S B R^{-1} B^T S + Q|| / max(1, ||S||)``."""
+    return float(np.linalg.norm(-riccati_rhs(S, A, B, Q, R)) / max(1.0, np.linalg.norm(S)))
+
+
+def care(A, B, Q, R) -> np.ndarray:
+    """Stabilizing solution of the CARE (5.32) by the ordered Schur form of the Hamiltonian.
+
+    ``H = [[A, -B R^{-1} B^T], [-Q, -A^T]]`` has ``n`` eigenvalues in the open left
+    half-plane when ``(A, B)`` is stabilizable and ``(A, Q^{1/2})`` detectable; with the
+    Schur vectors ``[U11; U21]`` of that invariant subspace, ``S = U21 U11^{-1}`` (Laub 1979).
+    This is the limit ``S(-inf)`` of (5.30), the solution the seed picks among the many
+    solutions of (5.32).
+    """
+    A, B, Q, R = _check_lqr(A, B, Q, R, discrete=False)
+    n = A.shape[0]
+    G = B @ np.linalg.solve(R, B.T)
+    H = np.block([[A, -G], [-Q, -A.T]])
+    T, U, sdim = scipy.linalg.schur(H, sort="lhp")
+    if sdim != n:
+        raise ValueError(f"A: the Hamiltonian has {sdim} stable eigenvalues instead of {n}")
+    U11, U21 = U[:n, :n], U[n:, :n]
+    S = np.linalg.solve(U11.T, U21.T).T
+    return 0.5 * (S + S.T)
+
+
+def lqr(A, B, Q, R):
+    """Infinite-horizon continuous LQR: ``(K, S, eigenvalues of A - B K)``, python-control's order."""
+    S = care(A, B, Q, R)
+    A, B = check_system(A, B)
+    K = clqr_gain(B, np.asarray(R, float), S)
+    return K, S, np.linalg.eigvals(A - B @ K)
+
+
+def c2d(A, B, h: float):
+    """Zero-order-hold sampling: ``A_d = e^{A h}``, ``B_d = int_0^h e^{A s} ds B`` (one expm)."""
+    A, B = check_system(A, B)
+    h = check_scalar("h", h, low=0.0, low_open=True)
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A, B
+    E = scipy.linalg.expm(M * h)
+    return E[:n, :n], E[:n, n:]
+
+
+def sampled_lqr(A, B, Q, R, h: float):
+    """Discrete LQR of the ZOH-sampled plant with weights ``Q h`` and ``R h``.
+
+    The sum ``sum_k (x^T Q x + u^T R u) h`` is a Riemann sum of the continuous cost, so
+    ``K_d -> K`` and ``S_d -> S`` as ``h -> 0`` (the weights already carry the ``h``),
+    with an ``O(h)`` error.
+
+    Returns ``(K_d, S_d)``.
+    """
+    Ad, Bd = c2d(A, B, h)
+    S = dare(Ad, Bd, np.asarray(Q, float) * h, np.asarray(R, float) * h)
+    K = dlqr_gain(Ad, Bd, np.asarray(R, float) * h, S)
+    return K, S
+
+
+# ----------------------------------------------------------------------------------------
+# 4a. LQR properties (5.4): return difference, gain and phase margins
+# ----------------------------------------------------------------------------------------
+
+
+def loop_frequency_response(A, B, K, omega, *, discrete: bool = False, h: float = 1.0):
+    """Loop transfer ``L = K (sI - A)^{-1} B`` at ``s = j omega`` (or ``z = e^{j omega h}``), SISO.
+
+    Returns a complex array of shape ``omega.shape``.
+    """
+    A, B = check_system(A, B)
+    n, m = B.shape
+    K = as_matrix("K", K, shape=(m, n))
+    if m != 1:
+        raise ValueError(f"B: the margin functions are for single-input loops, got m = {m}")
+    omega = np.atleast_1d(np.asarray(omega, float))
+    s = np.exp(1j * omega * h) if discrete else 1j * omega
+    w, V = np.linalg.eig(A)
+    if np.linalg.cond(V) < 1e8:  # diagonalisable: O(n) per frequency
+        kv = (K @ V).ravel()
+        vb = np.linalg.solve(V, B).ravel()
+        return (kv * vb / (s[:, None] - w[None, :])).sum(axis=1)
+    I = np.eye(n)
+    return np.array([(K @ np.linalg.solve(si * I - A, B))[0, 0] for si in s])
+
+
+def gain_interval(A, B, K, *, discrete: bool, g_max: float = 1e4, tol: float = 1e-6):
+    """Interval ``(g_low, g_high)`` of loop gains ``g`` with ``A - g B K`` stable, around ``g = 1``.
+
+    Found by bisection on each side of ``g = 1`` (which must be stabilizing); ``g_high``
+    is reported as ``inf`` when ``A - g B K`` is still stable at ``g_max``.  LQR on a
+    continuous SISO plant guarantees ``g_low <= 1/2`` and ``g_high = inf``.
+    """
+    A, B = check_system(A, B)
+    K = as_matrix("K", K, shape=(B.shape[1], A.shape[0]))
+
+    def stable(g):
+        lam = np.linalg.eigvals(A - g * B @ K)
+        return bool(np.all(np.abs(lam) < 1)) if discrete else bool(np.all(lam.real < 0))
+
+    if not stable(1.0):
+        raise ValueError("K: A - B K is not stable, so there is no stability interval around g = 1")
+
+    def edge(lo, hi):  # stable(lo) != stable(hi); geometric bisection
+        s_lo = stable(lo)
+        while hi / lo > 1 + tol:
+            mid = np.sqrt(lo * hi)
+            if stable(mid) == s_lo:
+                lo = mid
+            else:
+                hi = mid
+        return np.sqrt(lo * hi)
+
+    g_low = 0.0 if stable(1e-9) else edge(1e-9, 1.0)
+    g_high = np.inf if stable(g_max) else edge(1.0, g_max)
+    return float(g_low), float(g_high)
+
+
+def phase_margin(A, B, K, *, discrete: bool = False, h: float = 1.0, num: int = 20001) -> float:
+    """Phase margin in degrees of the loop ``K (sI - A)^{-1} B``: ``min (180 + angle L)`` over the
+    gain-crossover frequencies ``|L| = 1`` (``inf`` if ``|L|`` never crosses 1).
+
+    The crossover is bracketed on a log grid (continuous) / linear grid up to Nyquist
+    (discrete) and refined by ``brentq``.
+    """
+    import scipy.optimize
+
+    omega = np.logspace(-4, 4, num) if not discrete else np.linspace(1e-6, np.pi / h, num)
+    L = loop_frequency_response(A, B, K, omega, discrete=discrete, h=h)
+    mag = np.abs(L) - 1.0
+    idx = np.nonzero(np.sign(mag[:-1]) != np.sign(mag[1:]))[0]
+    if idx.size == 0:
+        return float("inf")
+    pms = []
+    for i in idx:
+        f = lambda w: abs(loop_frequency_response(A, B, K, [w], discrete=discrete, h=h)[0]) - 1.0  # noqa: E731
+        wc = scipy.optimize.brentq(f, omega[i], omega[i + 1], xtol=1e-12)
+        Lc = loop_frequency_response(A, B, K, [wc], discrete=discrete, h=h)[0]
+        pm = 180.0 + np.degrees(np.angle(Lc))
+        pms.append(pm if pm <= 180 else pm - 360)
+    return float(np.min(np.abs(pms)))
+
+
+# ----------------------------------------------------------------------------------------
+# 4b. Tracking (5.5)
+# ----------------------------------------------------------------------------------------
+
+
+def feedforward_gain(A, B, C, K, *, discrete: bool) -> np.ndarray:
+    """``N_bar`` with ``u = -K x + N_bar r`` giving ``y = C x -> r`` for constant ``r``.
+
+    Continuous: ``N_bar = -(C (A - B K)^{-1} B)^{-1}``; discrete:
+    ``N_bar = (C (I - A + B K)^{-1} B)^{-1}`` (the DC gain of the closed loop, inverted).
+    """
+    A, B = check_system(A, B)
+    C = as_matrix("C", C, shape=(None, A.shape[0]))
+    Acl = A - B @ as_matrix("K", K, shape=(B.shape[1], A.shape[0]))
+    dc = C @ np.linalg.solve(np.eye(A.shape[0]) - Acl, B) if discrete else -C @ np.linalg.solve(Acl, B)
+    if dc.shape[0] != dc.shape[1]:
+        raise ValueError(f"C: needs as many outputs as inputs ({B.shape[1]}), got {C.shape[0]}")
+    return np.linalg.inv(_check_dc_gain(dc))
+
+
+def _check_dc_gain(dc):
+    if np.linalg.cond(dc) > 1e12:
+        raise ValueError("C: the closed-loop DC gain C (I - A + B K)^{-1} B is singular "
+                         "(the plant has a zero at s = 0 / z = 1), so no feedforward gain exists")
+    return dc
+
+
+def integral_lqr(A, B, C, Q, R, q_int):
+    """Discrete LQR with integral action: augment ``q(k+1) = q(k) + r - C x(k)``.
+
+    Augmented plant ``[x; q]``: ``[[A, 0], [-C, I]]``, ``[B; 0]``; weights
+    ``blkdiag(Q, q_int I)`` and ``R``.
+
+    Returns
+    -------
+    K_x, K_q : the gains with ``u = -K_x x - K_q q``.
+    """
+    A, B = check_system(A, B)
+    n, m = B.shape
+    C = as_matrix("C", C, shape=(None, n))
+    p = C.shape[0]
+    q_int = check_scalar("q_int", q_int, low=0.0, low_open=True)
+    Aa = np.block([[A, np.zeros((n, p))], [-C, np.eye(p)]])
+    Ba = np.vstack([B, np.zeros((p, m))])
+    Qa = scipy.linalg.block_diag(np.asarray(Q, float), q_int * np.eye(p))
+    K, _, _ = dlqr(Aa, Ba, Qa, R)
+    return K[:, :n], K[:, n:]
+
+
+def simulate_integral(A, B, C, K_x, K_q, r, d, x0, N: int):
+    """Simulate the integral-action loop with input disturbance ``d``: ``x+ = A x + B (u + d)``.
+
+    ``r`` and ``d`` are constant vectors. Returns ``x (N+1, n)``, ``u (N, m)``, ``y (N+1, p)``.
+    """
+    A, B = check_system(A, B)
+    n, m = B.shape
+    C = as_matrix("C", C, shape=(None, n))
+    r = as_vector("r", r, size=C.shape[0])
+    d = as_vector("d", d, size=m)
+    N = check_int("N", N, low=1)
+    x = np.empty((N + 1, n))
+    u = np.empty((N, m))
+    x[0] = as_vector("x0", x0, size=n)
+    q = np.zeros(C.shape[0])
+    for k in range(N):
+        u[k] = -K_x @ x[k] - K_q @ q
+        q = q + r - C @ x[k]
+        x[k + 1] = A @ x[k] + B @ (u[k] + d)
+    return x, u, x @ C.T
+
+
+def tracking_finite(A, B, C, Qy, R, P, r):
+    """Finite-horizon tracking of ``r(0..N)`` by backward recursion (Lewis, *Optimal Control*, 4.4).
+
+    Cost ``1/2 (C x(N) - r(N))^T P (C x(N) - r(N)) + 1/2 sum_{k<N} ((C x - r)^T Qy (C x - r) + u^T R u)``.
+    Backward from ``S_N = C^T P C``, ``v_N = C^T P r(N)``::
+
+        K(k)   = (B^T S_{k+1} B + R)^{-1} B^T S_{k+1} A
+        K_v(k) = (B^T S_{k+1} B + R)^{-1} B^T
+        S_k    = A^T S_{k+1} (A - B K(k)) + C^T Qy C
+        v_k    = (A - B K(k))^T v_{k+1} + C^T Qy r(k)
+
+    and ``u(k) = -K(k) x(k) + K_v(k) v_{k+1}`` (feedback plus a feedforward that
+    previews the reference).
+
+    Returns
+    -------
+    K (N, m, n), K_v (N, m, n), v (N+1, n)
+    """
+    A, B = check_system(A, B)
+    n, m = B.shape
+    C = as_matrix("C", C, shape=(None, n))
+    p = C.shape[0]
+    Qy = check_definite("Qy", as_matrix("Qy", Qy, shape=(p, p)), strict=False)
+    R = check_definite("R", as_matrix("R", R, shape=(m, m)))
+    P = check_definite("P", as_matrix("P", P, shape=(p, p)), strict=False)
+    r = np.asarray(r, float)
+    if r.ndim == 1:
+        r = r[:, None]
+    if r.ndim != 2 or r.shape[1] != p or r.shape[0] < 2:
+        raise ValueError(f"r: must have shape (N+1, {p}) with N >= 1, got {np.shape(r)}")
+    N = r.shape[0] - 1
+    S = C.T @ P @ C
+    v = np.empty((N + 1, n))
+    v[N] = C.T @ P @ r[N]
+    K = np.empty((N, m, n))
+    Kv = np.empty((N, m, n))
+    CQC = C.T @ Qy @ C
+    for k in range(N - 1, -1, -1):
+        M = B.T @ S @ B + R
+        K[k] = np.linalg.solve(M, B.T @ S @ A)
+        Kv[k] = np.linalg.solve(M, B.T)
+        Acl = A - B @ K[k]
+        S = A.T @ S @ Acl + CQC
+        S = 0.5 * (S + S.T)
+        v[k] = Acl.T @ v[k + 1] + C.T @ Qy @ r[k]
+    return K, Kv, v
+
+
+def simulate_tracking(A, B, K, Kv, v, x0):
+    """Apply ``u(k) = -K(k) x(k) + K_v(k) v_{k+1}``. Returns ``x (N+1, n)``, ``u (N, m)``."""
+    A, B = check_system(A, B)
+    N = K.shape[0]
+    x = np.empty((N + 1, A.shape[0]))
+    u = np.empty((N, B.shape[1]))
+    x[0] = as_vector("x0", x0, size=A.shape[0])
+    for k in range(N):
+        u[k] = -K[k] @ x[k] + Kv[k] @ v[k + 1]
+        x[k + 1] = A @ x[k] + B @ u[k]
+    return x, u
+
+
+def tracking_cost(x, u, C, Qy, R, P, r) -> float:
+    """The cost minimised by :func:`tracking_finite`."""
+    r = np.asarray(r, float).reshape(len(x), -1)
+    e = x @ C.T - r
+    N = len(u)
+    return float(0.5 * np.einsum("ki,ij,kj->", e[:N], Qy, e[:N]) + 0.5 * np.einsum("ki,ij,kj->", u, R, u)
+                 + 0.5 * e[N] @ P @ e[N])
+
+
+# ----------------------------------------------------------------------------------------
+# 4c. LQG (5.6/5.7)
+# ----------------------------------------------------------------------------------------
+
+
+def kalman_predictor(A, C, W, V):
+    """Steady-state Kalman predictor gain ``L`` for ``x(k+1) = A x + w``, ``y = C x + v``.
+
+    ``P`` is the DARE of the dual pair ``(A^T, C^T)`` with weights ``W`` (process
+    covariance) and ``V`` (measurement covariance); ``L = A P C^T (C P C^T + V)^{-1}`` and
+    the predictor is ``xhat(k+1) = A xhat + B u + L (y - C xhat)``.
+
+    Returns ``(L, P)``.
+    """
+    A = as_matrix("A", A, square=True)
+    C = as_matrix("C", C, shape=(None, A.shape[0]))
+    W = check_definite("W", as_matrix("W", W, shape=A.shape), strict=False)
+    V = check_definite("V", as_matrix("V", V, shape=(C.shape[0], C.shape[0])))
+    P = dare(A.T, C.T, W, V)
+    L = A @ P @ C.T @ np.linalg.inv(C @ P @ C.T + V)
+    return L, P
+
+
+def lqg_closed_loop(A, B, C, K, L) -> np.ndarray:
+    """Closed loop of plant and predictor-based LQG in the coordinates ``[x; xhat]``::
+
+        x(k+1)    = A x - B K xhat
+        xhat(k+1) = L C x + (A - B K - L C) xhat
+    """
+    A, B = check_system(A, B)
+    return np.block([[A, -B @ K], [L @ C, A - B @ K - L @ C]])
+
+
+def lqg_continuous(A, B, C, Q, R, W, V):
+    """Continuous LQG: LQR gain ``K`` (CARE (5.32)) and Kalman-Bucy gain ``L = P C^T V^{-1}``.
+
+    ``P`` is the filter CARE ``A P + P A^T - P C^T V^{-1} C P + W = 0``, i.e. :func:`care` on the dual
+    ``(A^T, C^T, W, V)``.  The closed loop in ``[x; xhat]`` driven by ``[w; v]`` (covariances ``W``, ``V``)
+    and observed through ``z = [Q^{1/2} x; R^{1/2} u]`` is returned as ``(A_cl, B_cl, C_cl)``, so that
+    ``h2_norm(A_cl, B_cl, C_cl)**2`` is the LQG cost ``lim E[x^T Q x + u^T R u]``, which equals
+    ``trace(S W) + trace(P K^T R K) = trace(Q P) + trace(S L V L^T)``.
+
+    Returns
+    -------
+    dict with ``K, L, S, P, A_cl, B_cl, C_cl``
+    """
+    A, B = check_system(A, B)
+    n, m = B.shape
+    C = as_matrix("C", C, shape=(None, n))
+    p = C.shape[0]
+    W = check_definite("W", as_matrix("W", W, shape=(n, n)), strict=False)
+    V = check_definite("V", as_matrix("V", V, shape=(p, p)))
+    K, S, _ = lqr(A, B, Q, R)
+    P = care(A.T, C.T, W, V)
+    L = P @ C.T @ np.linalg.inv(V)
+    Wh, Vh = sqrt_psd(W), np.linalg.cholesky(V)
+    Qh, Rh = sqrt_psd(Q), np.linalg.cholesky(np.asarray(R, float)).T
+    A_cl = np.block([[A, -B @ K], [L @ C, A - B @ K - L @ C]])
+    B_cl = np.block([[Wh.T, np.zeros((n, p))], [np.zeros((n, Wh.shape[0])), L @ Vh]])
+    C_cl = np.block([[Qh, np.zeros((Qh.shape[0], n))], [np.zeros((m, n)), -Rh @ K]])
+    return {"K": K, "L": L, "S": S, "P": P, "A_cl": A_cl, "B_cl": B_cl, "C_cl": C_cl}
+
+
+# ----------------------------------------------------------------------------------------
+# 4d. H2 and H-infinity (5.8), continuous time
+# ----------------------------------------------------------------------------------------
+
+
+def h2_norm(A, B, C) -> float:
+    """``||C (sI - A)^{-1} B||_2 = sqrt(trace(C W_c C^T))`` with ``A W_c + W_c A^T + B B^T = 0``."""
+    A, B = check_system(A, B)
+    if np.max(np.linalg.eigvals(A).real) >= 0:
+        raise ValueError("A: must be Hurwitz for a finite H2 norm")
+    Wc = scipy.linalg.solve_continuous_lyapunov(A, -B @ B.T)
+    return float(np.sqrt(np.trace(C @ Wc @ C.T)))
+
+
+def hinf_norm_sweep(A, B, C, D=None, omega=None) -> tuple[float, float]:
+    """``max_omega sigma_max(C (j omega I - A)^{-1} B + D)`` on a frequency grid (a lower bound
+    of the H-infinity norm that is tight on a fine grid), and the maximising frequency."""
+    A, B = check_system(A, B)
+    C = as_matrix("C", C, shape=(None, A.shape[0]))
+    D = np.zeros((C.shape[0], B.shape[1])) if D is None else as_matrix("D", D, shape=(C.shape[0], B.shape[1]))
+    omega = np.concatenate([[0.0], np.logspace(-3, 3, 3000)]) if omega is None else np.asarray(omega, float)
+    w, V = np.linalg.eig(A)
+    CV, VB = C @ V, np.linalg.solve(V, B)
+    best, arg = -1.0, 0.0
+    for om in omega:
+        G = (CV / (1j * om - w)) @ VB + D
+        s = np.linalg.svd(G, compute_uv=False)[0]
+        if s > best:
+            best, arg = float(s), float(om)
+    return best, arg
+
+
+def hinf_state_feedback(A, B1, B2, C1, R, gamma: float):
+    """H-infinity state feedback for ``x' = A x + B1 w + B2 u``, ``z = [C1 x; R^{1/2} u]``.
+
+    Solves ``A^T X + X A + X (gamma^-2 B1 B1^T - B2 R^{-1} B2^T) X + C1^T C1 = 0`` by the
+    stable invariant subspace of its Hamiltonian; ``u = -R^{-1} B2^T X x`` gives a closed
+    loop with ``||T_zw||_inf < gamma``.  As ``gamma -> inf`` this is the CARE (5.32).
+
+    Returns ``(K, X)``, or ``None`` when ``gamma`` is not achievable (eigenvalues on the
+    imaginary axis, singular ``U11``, or ``X`` not positive semidefinite).
+    """
+    A, B1 = check_system(A, B1)
+    _, B2 = check_system(A, B2)
+    n = A.shape[0]
+    C1 = as_matrix("C1", C1, shape=(None, n))
+    R = check_definite("R", as_matrix("R", R, shape=(B2.shape[1], B2.shape[1])))
+    gamma = check_scalar("gamma", gamma, low=0.0, low_open=True)
+    G = B2 @ np.linalg.solve(R, B2.T) - B1 @ B1.T / gamma**2
+    H = np.block([[A, -G], [-C1.T @ C1, -A.T]])
+    ev = np.linalg.eigvals(H)
+    if np.min(np.abs(ev.real)) < 1e-8 * max(1.0, np.max(np.abs(ev))):
+        return None
+    _, U, sdim = scipy.linalg.schur(H, sort="lhp")
+    if sdim != n:
+        return None
+    U11, U21 = U[:n, :n], U[n:, :n]
+    if np.linalg.cond(U11) > 1e10:
+        return None
+    X = np.linalg.solve(U11.T, U21.T).T
+    X = 0.5 * (X + X.T)
+    if np.min(np.linalg.eigvalsh(X)) < -1e-9 * max(1.0, np.max(np.abs(X))):
+        return None
+    K = np.linalg.solve(R, B2.T @ X)
+    if np.max(np.linalg.eigvals(A - B2 @ K).real) >= 0:
+        return None
+    return K, X
+
+
+def hinf_gamma_bisection(A, B1, B2, C1, R, *, gamma_hi: float | None = None, rtol: float = 1e-4):
+    """Bisection for the smallest achievable ``gamma`` of :func:`hinf_state_feedback`.
+
+    ``gamma_hi`` defaults to twice the closed-loop norm of the LQR design (always
+    achievable).  Returns ``(gamma_opt, K, X, n_iter)``, with ``K`` the controller at the
+    returned (achievable) ``gamma_opt``.
+    """
+    A, B1 = check_system(A, B1)
+    C1 = as_matrix("C1", C1, shape=(None, A.shape[0]))
+    R = np.asarray(R, float)
+    if gamma_hi is None:
+        K, _, _ = lqr(A, B2, C1.T @ C1, R)
+        Acl = A - B2 @ K
+        Cz = np.vstack([C1, scipy.linalg.sqrtm(R).real @ K])
+        gamma_hi = 2.0 * hinf_norm_sweep(Acl, B1, Cz)[0]
+    hi = check_scalar("gamma_hi", gamma_hi, low=0.0, low_open=True)
+    best = hinf_state_feedback(A, B1, B2, C1, R, hi)
+    if best is None:
+        raise ValueError(f"gamma_hi: gamma = {hi:.4g} is not achievable; give a larger gamma_hi")
+    lo, it = 0.0, 0
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        sol = hinf_state_feedback(A, B1, B2, C1, R, mid)
+        if sol is None:
+            lo = mid
+        else:
+            hi, best = mid, sol
+        it += 1
+    return hi, best[0], best[1], it
+
+
+# ----------------------------------------------------------------------------------------
+# 5. Figures and widgets
+# ----------------------------------------------------------------------------------------
+
+
+def gains_figure(K, *, title: str = "time-varying gains K(k) of (5.26)", K_inf=None, dt: float | None = None):
+    """Plot every entry of a stack of gains ``K[k]`` against ``k`` (or ``t = k dt``), with ``K_inf``."""
+    K = np.asarray(K, float)
+    N, m, n = K.shape
+    t = np.arange(N) if dt is None else np.arange(N) * dt
+    fig, ax = new_figure(figsize=(8.0, 4.2))
+    colors = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
+    for i in range(m):
+        for j in range(n):
+            c = colors[(i * n + j) % len(colors)]
+            ax.plot(t, K[:, i, j], color=c, lw=2, label=f"$K_{{{i + 1}{j + 1}}}$")
+            if K_inf is not None:
+                ax.axhline(np.asarray(K_inf)[i, j], color=c, ls=":", lw=1.2)
+    ax.set_xlabel("time step k" if dt is None else "time t (s)")
+    ax.set_ylabel("gain entry")
+    ax.set_title(title + ("  (dotted: $K_\\infty$)" if K_inf is not None else ""))
+    ax.legend(loc="best", ncol=2)
+    ax.grid(alpha=0.3)
+    return fig
+
+
+#: Plant of the LQR widgets: a double integrator (position in m, velocity in m/s, force in N
+#: on 1 kg), sampled at H_WIDGET s for the discrete widget.
+A_DI = np.array([[0.0, 1.0], [0.0, 0.0]])
+B_DI = np.array([[0.0], [1.0]])
+H_WIDGET = 0.1
+X0_WIDGET = np.array([1.0, 0.0])
+
+
+def _response_figure(t, x, u, poles, *, discrete: bool, title: str):
+    fig, axes = new_figure(1, 3, figsize=(12.0, 3.8))
+    # a fixed layout renders in half the time of constrained layout (widget budget 150 ms)
+    fig.set_layout_engine(None)
+    fig.subplots_adjust(left=0.075, right=0.985, bottom=0.14, top=0.83, wspace=0.32)
+    ax = axes[0]
+    ax.plot(t, x[:, 0], lw=2, label="position $x_1$ (m)")
+    ax.plot(t, x[:, 1], lw=2, label="velocity $x_2$ (m/s)")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("state")
+    ax.set_title("response from x(0) = (1 m, 0)")
+    ax.legend(loc="best")
+    ax.grid(alpha=0.3)
+    ax = axes[1]
+    if discrete:
+        ax.step(t[:-1], u[:, 0], where="post", color="tab:red", lw=2)
+    else:
+        ax.plot(t, u[:, 0], color="tab:red", lw=2)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("control u (N)")
+    ax.set_title("control effort")
+    ax.grid(alpha=0.3)
+    ax = axes[2]
+    if discrete:
+        th = np.linspace(0, 2 * np.pi, 200)
+        ax.plot(np.cos(th), np.sin(th), "k--", lw=1, label="unit circle")
+        ax.set_xlim(-1.2, 1.2)
+        ax.set_ylim(-1.2, 1.2)
+        ax.set_aspect("equal")
+    else:
+        ax.axvline(0, color="k", ls="--", lw=1, label="imaginary axis")
+        span = max(1.0, 1.2 * float(np.max(np.abs(poles))))
+        ax.set_xlim(-span, 0.2 * span)
+        ax.set_ylim(-span, span)
+    ax.plot(poles.real, poles.imag, "rx", ms=12, mew=2.5, label="closed-loop poles")
+    ax.set_xlabel("real part")
+    ax.set_ylabel("imaginary part")
+    ax.set_title("closed-loop poles")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.grid(alpha=0.3)
+    _fast_axes(axes)
+    fig.suptitle(title)
+    return fig
+
+
+def _fast_axes(axes):
+    """Render faster (widget budget): at most 5 ticks per axis, fixed title positions (matplotlib
+    otherwise measures every tick label to place each title)."""
+    from matplotlib.ticker import MaxNLocator
+
+    for ax in np.ravel(axes):
+        ax.xaxis.set_major_locator(MaxNLocator(5))
+        ax.yaxis.set_major_locator(MaxNLocator(5))
+        ax.set_title(ax.get_title(), y=1.01)  # an explicit y switches off automatic placement
+
+
+def dlqr_view(q1: float = 1.0, q2: float = 0.1, r: float = 0.1, T: float = 8.0) -> ViewResult:
+    """Pure view of the discrete LQR widget on the sampled double integrator (h = 0.1 s).
+
+    ``Q = diag(q1, q2)``, ``R = r``; infinite-horizon gain, response from ``x(0) = (1, 0)``.
+    Readout: weights, ``K``, ``J = 1/2 x0^T S x0`` and the spectral radius of ``A - B K``.
+    """
+    Ad, Bd = c2d(A_DI, B_DI, H_WIDGET)
+    Q, R = np.diag([q1, q2]), np.array([[r]])
+    K, S, poles = dlqr(Ad, Bd, Q, R)
+    N = int(round(T / H_WIDGET))
+    x, u = simulate(Ad, Bd, K, X0_WIDGET, N)
+    J = 0.5 * float(X0_WIDGET @ S @ X0_WIDGET)
+    rho = float(np.max(np.abs(poles)))
+    readout = (f"q1={q1:.3g} q2={q2:.3g} r={r:.3g}: K=[{K[0, 0]:.3g}, {K[0, 1]:.3g}], "
+               f"J={J:.4g}, spectral radius {rho:.4f}")
+    fig = _response_figure(np.arange(N + 1) * H_WIDGET, x, u, poles, discrete=True,
+                           title=f"discrete LQR, double integrator sampled at h = {H_WIDGET} s")
+    return ViewResult(readout, fig, {"K": K, "S": S, "J": J, "rho": rho, "x": x, "u": u})
+
+
+def clqr_view(q1: float = 1.0, q2: float = 0.1, r: float = 0.1, T: float = 8.0) -> ViewResult:
+    """Pure view of the continuous LQR widget on the double integrator.
+
+    The response ``x(t) = e^{(A - B K) t} x(0)`` is evaluated exactly on a grid.
+    Readout: weights, ``K``, ``J = 1/2 x0^T S x0`` and the largest real part of the poles.
+    """
+    Q, R = np.diag([q1, q2]), np.array([[r]])
+    K, S, poles = lqr(A_DI, B_DI, Q, R)
+    t = np.linspace(0, T, 401)
+    Acl = A_DI - B_DI @ K
+    step = scipy.linalg.expm(Acl * (t[1] - t[0]))
+    x = np.empty((t.size, 2))
+    x[0] = X0_WIDGET
+    for k in range(1, t.size):
+        x[k] = step @ x[k - 1]
+    u = -x @ K.T
+    J = 0.5 * float(X0_WIDGET @ S @ X0_WIDGET)
+    re = float(np.max(poles.real))
+    readout = (f"q1={q1:.3g} q2={q2:.3g} r={r:.3g}: K=[{K[0, 0]:.3g}, {K[0, 1]:.3g}], "
+               f"J={J:.4g}, max Re(pole) {re:.4f}")
+    fig = _response_figure(t, x, u, poles, discrete=False, title="continuous LQR, double integrator")
+    return ViewResult(readout, fig, {"K": K, "S": S, "J": J, "max_re": re, "x": x, "u": u})
+
+
+def _lqr_sliders(q1, q2, r):
+    return dict(q1=log_slider("q1 (position)", -3, 3, q1), q2=log_slider("q2 (velocity)", -3, 3, q2),
+                r=log_slider("r (force)", -3, 3, r))
+
+
+def dlqr_widget(q1: float = 1.0, q2: float = 0.1, r: float = 0.1):
+    """Log sliders for ``Q = diag(q1, q2)`` and ``R = r`` of the discrete LQR."""
+    return interactive_view(dlqr_view, **_lqr_sliders(q1, q2, r))
+
+
+def clqr_widget(q1: float = 1.0, q2: float = 0.1, r: float = 0.1):
+    """Log sliders for ``Q = diag(q1, q2)`` and ``R = r`` of the continuous LQR."""
+    return interactive_view(clqr_view, **_lqr_sliders(q1, q2, r))
