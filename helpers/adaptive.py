@@ -1,0 +1,415 @@
+"""Chapter 7.1, *Adaptive control schemes*, made executable: gain scheduling, MRAS with the
+MIT rule and an indirect self-tuning regulator (STR).
+
+The seed describes the three schemes only in words (Figs. 7.2-7.4).  The examples follow
+Astrom & Wittenmark, *Adaptive Control* (the seed's reference [1]):
+
+* **Gain scheduling** -- a plant ``K(r) / (s + 1)^3`` whose gain depends on the operating
+  point ``r``; a PI controller tuned at one point against one whose gain is scheduled as
+  ``Kc(r) = Kc0 K0 / K(r)``.
+* **MRAS, MIT rule** -- the first-order example: plant ``dy/dt = -a y + b u``, model
+  ``dym/dt = -am ym + bm uc``, control ``u = theta1 uc - theta2 y`` and the MIT rule
+  ``dtheta1/dt = -gamma (am/(p + am) uc) e``, ``dtheta2/dt = gamma (am/(p + am) y) e``,
+  ``e = y - ym``.  The ideal parameters are ``theta1 = bm/b``, ``theta2 = (am - a)/b``.
+* **Indirect STR** -- RLS (:func:`helpers.identification.rls` update) on a second-order
+  discrete plant plus pole placement ``A R + B S = Am Ao`` at every step (no zero
+  cancellation), the plant's parameters jumping mid-run.
+
+The simulations are deterministic fixed-step loops (RK4 for MRAS), fast enough for a
+widget callback.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from .plotting import new_figure
+from .validation import as_vector, check_int, check_scalar
+from .widgets import ViewResult, float_slider, interactive_view, log_slider
+
+# ----------------------------------------------------------------------------------------
+# 1. Gain scheduling
+# ----------------------------------------------------------------------------------------
+
+
+def third_order_lag(K: float, h: float):
+    """ZOH discretisation ``(Phi, Gamma, C)`` of ``K / (s + 1)^3`` with sampling period ``h``."""
+    K = check_scalar("K", K, low=0.0, low_open=True)
+    h = check_scalar("h", h, low=0.0, low_open=True)
+    A = np.array([[-1.0, 1.0, 0.0], [0.0, -1.0, 1.0], [0.0, 0.0, -1.0]])
+    B = np.array([0.0, 0.0, K])
+    M = scipy.linalg.expm(np.block([[A, B[:, None]], [np.zeros((1, 4))]]) * h)
+    return M[:3, :3], M[:3, 3], np.array([1.0, 0.0, 0.0])
+
+
+def pi_step_response(K: float, Kc: float, Ti: float, *, t_end: float = 40.0, h: float = 0.05) -> tuple:
+    """Unit set-point step of the loop ``PI(Kc, Ti)`` around ``K/(s+1)^3`` (deviation variables).
+
+    The PI controller is discretised by forward Euler on the integral:
+    ``u(k) = Kc (e(k) + I(k) / Ti)``, ``I(k+1) = I(k) + h e(k)``.
+
+    Returns
+    -------
+    t, y, u : ndarray
+    """
+    Kc = check_scalar("Kc", Kc, low=0.0, low_open=True)
+    Ti = check_scalar("Ti", Ti, low=0.0, low_open=True)
+    Phi, Gam, C = third_order_lag(K, h)
+    n = int(round(t_end / h)) + 1
+    x = np.zeros(3)
+    integ = 0.0
+    y, u = np.empty(n), np.empty(n)
+    for k in range(n):
+        y[k] = C @ x
+        e = 1.0 - y[k]
+        u[k] = Kc * (e + integ / Ti)
+        integ += h * e
+        x = Phi @ x + Gam * u[k]
+        if not np.isfinite(x).all() or abs(y[k]) > 1e6:
+            y[k:], u[k:] = np.nan, np.nan
+            break
+    return np.arange(n) * h, y, u
+
+
+def scheduled_gain(K: float, *, Kc0: float, K0: float) -> float:
+    """The schedule ``Kc(r) = Kc0 K0 / K(r)``: keeps the loop gain ``Kc K`` constant."""
+    return check_scalar("Kc0", Kc0, low=0.0, low_open=True) * check_scalar("K0", K0, low=0.0, low_open=True) \
+        / check_scalar("K", K, low=0.0, low_open=True)
+
+
+def gain_scheduling_demo(K_values=(0.5, 1.0, 3.0), *, K0: float = 1.0, Kc0: float = 1.0, Ti: float = 2.0):
+    """Step responses of the fixed (``Kc0``) and scheduled PI controllers at each plant gain.
+
+    Returns
+    -------
+    dict
+        ``{K: {"fixed": (t, y), "scheduled": (t, y)}}``.
+    """
+    K_values = as_vector("K_values", K_values)
+    out = {}
+    for K in K_values:
+        t, yf, _ = pi_step_response(K, Kc0, Ti)
+        _, ys, _ = pi_step_response(K, scheduled_gain(K, Kc0=Kc0, K0=K0), Ti)
+        out[float(K)] = {"fixed": (t, yf), "scheduled": (t, ys)}
+    return out
+
+
+def gain_scheduling_figure(demo: dict):
+    """Step responses of :func:`gain_scheduling_demo`: fixed PI (left) and scheduled PI (right)."""
+    fig, axes = new_figure(1, 2, figsize=(11.0, 4.2), sharey=True)
+    for K, runs in demo.items():
+        for ax, key in zip(axes, ("fixed", "scheduled")):
+            t, y = runs[key]
+            ax.plot(t, y, lw=1.5, label=f"plant gain K = {K:g}")
+    for ax, title in zip(axes, ("fixed PI (tuned for K = 1)", r"scheduled PI, $K_c = K_{c0} K_0 / K$")):
+        ax.axhline(1.0, color="gray", ls=":", lw=1)
+        ax.set_xlabel("time t (s)")
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="lower right")
+    axes[0].set_ylabel("output y (set point 1)")
+    axes[0].set_ylim(-0.2, 2.2)
+    return fig
+
+
+# ----------------------------------------------------------------------------------------
+# 2. MRAS with the MIT rule
+# ----------------------------------------------------------------------------------------
+
+MRAS_PLANT = {"a": 1.0, "b": 0.5, "am": 2.0, "bm": 2.0}
+
+
+@dataclass
+class MRASResult:
+    """Time history of the MIT-rule MRAS; ``theta`` has columns ``theta1, theta2``."""
+
+    t: np.ndarray
+    uc: np.ndarray
+    y: np.ndarray
+    ym: np.ndarray
+    u: np.ndarray
+    theta: np.ndarray
+    theta_ideal: np.ndarray
+    status: str  # "ok", "runaway" (|theta| exceeded theta_max) or "diverged" (|y| > 1e6)
+
+    @property
+    def diverged(self) -> bool:
+        return self.status != "ok"
+
+
+def square_wave(t, period: float = 20.0, amplitude: float = 1.0) -> np.ndarray:
+    """``+amplitude`` on the first half of each period, ``-amplitude`` on the second."""
+    t = np.asarray(t, dtype=float)
+    return np.where(np.mod(t, period) < period / 2, amplitude, -amplitude)
+
+
+def mras_mit(gamma: float, *, t_end: float = 100.0, h: float = 0.02, amplitude: float = 1.0,
+             period: float = 20.0, theta0=(0.0, 0.0), a: float = 1.0, b: float = 0.5,
+             am: float = 2.0, bm: float = 2.0, theta_max: float = 100.0) -> MRASResult:
+    """Simulate the MIT-rule MRAS of the first-order example (RK4, output every ``h``).
+
+    States: ``y, ym, theta1, theta2`` and the two sensitivity filters
+    ``f1 = am/(p + am) uc``, ``f2 = am/(p + am) y``.  The square-wave command switches on
+    step boundaries when ``period / 2`` is a multiple of ``h``.  Each output step is split
+    into substeps so that (local rate) x (substep) <= 0.5, which keeps RK4 accurate and
+    stable when the adapted gains become large.
+
+    Parameters
+    ----------
+    gamma : float
+        Adaptation gain, ``>= 0``.
+    t_end, h : float
+        Horizon and step.
+
+    theta_max : float
+        The run stops with status ``"runaway"`` when ``|theta1|`` or ``|theta2|`` exceeds it
+        (the adapted gains have run away; continuing would only need ever smaller steps).
+
+    Returns
+    -------
+    MRASResult
+        ``status`` is ``"ok"``, ``"runaway"`` or ``"diverged"`` (``|y| > 1e6``); after a stop the
+        remaining samples are NaN.
+    """
+    gamma = check_scalar("gamma", gamma, low=0.0)
+    h = check_scalar("h", h, low=0.0, low_open=True)
+    t_end = check_scalar("t_end", t_end, low=0.0, low_open=True)
+    for name, v in (("a", a), ("b", b), ("am", am), ("bm", bm), ("amplitude", amplitude), ("period", period)):
+        check_scalar(name, v)
+    if b == 0 or am <= 0:
+        raise ValueError("b: must be nonzero and am > 0")
+    n = int(round(t_end / h)) + 1
+    t = np.arange(n) * h
+    uc = square_wave(t, period, amplitude)
+    th1, th2 = (float(v) for v in as_vector("theta0", theta0, size=2))
+    y = ym = f1 = f2 = 0.0
+    Y, YM, U = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+    TH = np.full((n, 2), np.nan)
+    status = "ok"
+    theta_max = check_scalar("theta_max", theta_max, low=0.0, low_open=True)
+
+    def rhs(y_, ym_, t1, t2, f1_, f2_, c):
+        e_ = y_ - ym_
+        return (-a * y_ + b * (t1 * c - t2 * y_), -am * ym_ + bm * c, -gamma * f1_ * e_,
+                gamma * f2_ * e_, am * (c - f1_), am * (y_ - f2_))
+
+    s = [y, ym, th1, th2, f1, f2]
+    sqrt, ceil, isfinite = math.sqrt, math.ceil, math.isfinite
+    for k in range(n):
+        c = float(uc[k])
+        Y[k], YM[k], TH[k, 0], TH[k, 1] = s[0], s[1], s[2], s[3]
+        U[k] = s[2] * c - s[3] * s[0]
+        if not (isfinite(s[0]) and abs(s[0]) <= 1e6) or max(abs(s[2]), abs(s[3])) > theta_max:
+            status = "diverged" if not (isfinite(s[0]) and abs(s[0]) <= 1e6) else "runaway"
+            Y[k] = YM[k] = U[k] = np.nan
+            TH[k] = np.nan
+            break
+        # Substeps keep RK4 accurate when the adapted loop becomes fast (large theta2) or the
+        # adaptation oscillates quickly (large gamma): |rate| * dt <= 0.5.
+        rate = abs(a + b * s[3]) + am + sqrt(gamma * abs(b) * (s[4] ** 2 + s[5] ** 2))
+        n_sub = max(1, ceil(h * rate / 0.5))
+        dt = h / n_sub
+        for _ in range(n_sub):
+            k1 = rhs(*s, c)
+            k2 = rhs(*[si + 0.5 * dt * ki for si, ki in zip(s, k1)], c)
+            k3 = rhs(*[si + 0.5 * dt * ki for si, ki in zip(s, k2)], c)
+            k4 = rhs(*[si + dt * ki for si, ki in zip(s, k3)], c)
+            s = [si + dt / 6.0 * (p1 + 2 * p2 + 2 * p3 + p4) for si, p1, p2, p3, p4 in zip(s, k1, k2, k3, k4)]
+    return MRASResult(t, uc, Y, YM, U, TH, np.array([bm / b, (am - a) / b]), status)
+
+
+def mras_figure(res: MRASResult, gamma: float):
+    """Three panels of an MRAS run: outputs ``y``, ``ym`` and ``uc``; control ``u``; ``theta`` and its ideal."""
+    fig, axes = new_figure(3, 1, figsize=(9.0, 7.5), sharex=True)
+    axes[0].plot(res.t, res.ym, color="black", lw=2.2, alpha=0.5, label=r"model output $y_m$")
+    axes[0].plot(res.t, res.y, color="tab:blue", lw=1.3, label="plant output y")
+    axes[0].plot(res.t, res.uc, color="gray", ls=":", lw=1, label=r"command $u_c$")
+    axes[0].set_ylabel("output")
+    amp = float(np.max(np.abs(res.uc)))
+    axes[0].set_ylim(-3 * amp, 3 * amp)
+    axes[0].legend(loc="upper right", ncol=3)
+    axes[0].set_title(fr"MRAS with the MIT rule, adaptation gain $\gamma$ = {gamma:.3g}, $u_c$ amplitude {amp:g}")
+    axes[1].plot(res.t, res.u, color="tab:purple", lw=1)
+    axes[1].set_ylabel("control u")
+    axes[1].set_ylim(-15 * amp, 15 * amp)
+    for i, (col, name) in enumerate((("tab:blue", r"\theta_1"), ("tab:orange", r"\theta_2"))):
+        axes[2].plot(res.t, res.theta[:, i], color=col, lw=1.4, label=f"${name}$")
+        axes[2].axhline(res.theta_ideal[i], color=col, ls="--", lw=1, label=f"ideal ${name}$ = {res.theta_ideal[i]:g}")
+    axes[2].set_ylabel("controller parameter")
+    top = float(np.nanmax(res.theta)) if np.isfinite(res.theta).any() else 8.0
+    if top > 8.0:
+        axes[2].set_yscale("symlog", linthresh=10.0)
+    axes[2].set_ylim(-2, max(8.0, 1.2 * top))
+    axes[2].set_xlabel("time t (s)")
+    axes[2].legend(loc="upper left", ncol=4)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    return fig
+
+
+def mras_view(gamma: float = 1.0, amplitude: float = 1.0) -> ViewResult:
+    """Pure view of the MRAS adaptation-gain widget.
+
+    Readout: ``gamma``, the command amplitude, the final parameter error
+    ``|theta(T) - theta_ideal|`` and the RMS model-following error over the last period.
+    """
+    gamma = check_scalar("gamma", gamma, low=0.0)
+    amplitude = check_scalar("amplitude", amplitude, low=0.0, low_open=True)
+    res = mras_mit(gamma, amplitude=amplitude)
+    head = f"gamma={gamma:.3g} amplitude={amplitude:.3g}"
+    if res.diverged:
+        stop = float(res.t[np.isnan(res.y)][0])
+        what = "the loop DIVERGED (|y| > 1e6)" if res.status == "diverged" else \
+            f"the adapted gains RAN AWAY (|theta| > 100 at t = {stop:.1f} s)"
+        readout = f"{head}: {what}; final parameter error inf"
+        final = float("inf")
+        rms = float("inf")
+    else:
+        final = float(np.linalg.norm(res.theta[-1] - res.theta_ideal))
+        last = res.t >= res.t[-1] - 20.0
+        rms = float(np.sqrt(np.mean((res.y[last] - res.ym[last]) ** 2)))
+        readout = (f"{head}: final parameter error {final:.3g}, "
+                   f"RMS model-following error (last period) {rms:.3g}")
+    return ViewResult(readout, mras_figure(res, gamma), {"result": res, "final_error": final, "rms_error": rms})
+
+
+def mras_widget(gamma: float = 1.0, amplitude: float = 1.0):
+    """Log slider for the adaptation gain ``gamma`` in [0.01, 100] and the command amplitude."""
+    return interactive_view(mras_view, gamma=log_slider("adaptation gain", -2, 2, gamma),
+                            amplitude=float_slider("command amplitude", 0.5, 3.0, amplitude, 0.25))
+
+
+# ----------------------------------------------------------------------------------------
+# 3. Indirect self-tuning regulator
+# ----------------------------------------------------------------------------------------
+
+#: Sampled ``1 / (s (s + 1))`` with h = 0.5 (Astrom & Wittenmark, Example 3.1): a1, a2, b0, b1.
+STR_PLANT = (-1.6065, 0.6065, 0.1065, 0.0902)
+#: The plant after the jump: gain doubled and a faster pole.
+STR_PLANT_AFTER = (-1.3, 0.4, 0.25, 0.18)
+#: Desired closed-loop polynomial q^2 + am1 q + am2 (omega = 1, zeta = 0.7 at h = 0.5).
+STR_AM = (-1.3205, 0.4966)
+
+
+def pole_placement(a1, a2, b0, b1, am1, am2, ao: float = 0.0):
+    """Solve ``A R + B S = Am Ao`` for ``R = q + r1``, ``S = s0 q + s1`` and ``T = t0 Ao``.
+
+    ``A = q^2 + a1 q + a2``, ``B = b0 q + b1``, ``Am = q^2 + am1 q + am2``, ``Ao = q + ao``;
+    ``t0 = Am(1) / B(1)`` gives unit static gain from the command.
+
+    Returns
+    -------
+    r1, s0, s1, t0 : float
+
+    Raises
+    ------
+    ValueError
+        ``"B: ..."`` if ``A`` and ``B`` have (nearly) a common factor -- the Sylvester matrix
+        is singular -- or ``B(1) = 0``.
+    """
+    M = np.array([[1.0, b0, 0.0], [a1, b1, b0], [a2, 0.0, b1]])
+    rhs = np.array([am1 + ao - a1, am2 + am1 * ao - a2, am2 * ao])
+    if not np.all(np.isfinite(M)):
+        raise ValueError("a1: plant parameters must be finite")
+    if abs(np.linalg.det(M)) < 1e-10 * max(1.0, np.abs(M).max()) ** 3:
+        raise ValueError("B: A and B have a common factor (Sylvester matrix singular); no unique solution")
+    B1 = b0 + b1
+    if abs(B1) < 1e-12:
+        raise ValueError("B: B(1) = 0, the static gain t0 is undefined")
+    r1, s0, s1 = np.linalg.solve(M, rhs)
+    t0 = (1.0 + am1 + am2) / B1
+    return float(r1), float(s0), float(s1), float(t0)
+
+
+@dataclass
+class STRResult:
+    """History of an STR run: time, reference ``uc``, output ``y``, desired ``ym``, control ``u``,
+    estimates ``theta`` (N, 4) and true parameters ``theta_true`` (N, 4), ``[a1, a2, b0, b1]``."""
+
+    t: np.ndarray
+    uc: np.ndarray
+    y: np.ndarray
+    ym: np.ndarray
+    u: np.ndarray
+    theta: np.ndarray
+    theta_true: np.ndarray
+
+
+def str_indirect(N: int = 400, *, jump_at: int | None = 200, lam: float = 0.98, sigma: float = 0.005,
+                 seed: int = 0, theta0=(0.0, 0.0, 0.01, 0.2), p0: float = 100.0, u_max: float = 20.0,
+                 period: int = 50) -> STRResult:
+    """Indirect STR: RLS with forgetting ``lam`` + pole placement, plant jumping at ``jump_at``.
+
+    At each sample: measure ``y(k)``; update ``theta_hat = [a1, a2, b0, b1]`` by RLS with the
+    regressor ``[-y(k-1), -y(k-2), u(k-1), u(k-2)]``; solve :func:`pole_placement` (keeping the
+    previous controller if it fails); apply ``u(k) = -r1 u(k-1) + t0 uc(k) - s0 y(k) - s1 y(k-1)``
+    (``Ao = q``), clipped to ``|u| <= u_max``.  ``ym`` is the response the same design gives
+    when the parameters are known, ``ym = t0 B(q) / Am(q) uc`` with the true ``B`` (the
+    plant zero is not cancelled, so it stays in the desired response).
+    """
+    from .identification import check_lambda
+
+    N = check_int("N", N, low=10)
+    lam = check_lambda(lam)
+    sigma = check_scalar("sigma", sigma, low=0.0)
+    rng = np.random.default_rng(seed)
+    am1, am2 = STR_AM
+    t = np.arange(N)
+    uc = np.where((t // (period // 2)) % 2 == 0, 1.0, -1.0)
+    true = np.array([STR_PLANT if (jump_at is None or k < jump_at) else STR_PLANT_AFTER for k in range(N)])
+    theta = as_vector("theta0", theta0, size=4).copy()
+    P = p0 * np.eye(4)
+    y, u, ym = np.zeros(N), np.zeros(N), np.zeros(N)
+    est = np.zeros((N, 4))
+    ctrl = (0.0, 0.0, 0.0, 0.0)
+    noise = sigma * rng.standard_normal(N)
+    for k in range(N):
+        a1, a2, b0, b1 = true[k]
+        past = lambda x, i: x[k - i] if k - i >= 0 else 0.0  # noqa: E731
+        y[k] = -a1 * past(y, 1) - a2 * past(y, 2) + b0 * past(u, 1) + b1 * past(u, 2) + noise[k]
+        t0_true = (1 + am1 + am2) / (b0 + b1)
+        ym[k] = -am1 * past(ym, 1) - am2 * past(ym, 2) + t0_true * (b0 * past(uc, 1) + b1 * past(uc, 2))
+        phi = np.array([-past(y, 1), -past(y, 2), past(u, 1), past(u, 2)])
+        Pphi = P @ phi
+        K = Pphi / (lam + phi @ Pphi)
+        theta = theta + K * (y[k] - phi @ theta)
+        P = (P - np.outer(K, Pphi)) / lam
+        P = 0.5 * (P + P.T)
+        est[k] = theta
+        try:
+            ctrl = pole_placement(*theta, am1, am2)
+        except ValueError:
+            pass
+        r1, s0, s1, t0 = ctrl
+        u[k] = float(np.clip(-r1 * past(u, 1) + t0 * uc[k] - s0 * y[k] - s1 * past(y, 1), -u_max, u_max))
+    return STRResult(t, uc, y, ym, u, est, true)
+
+
+def str_figure(res: STRResult):
+    """Three panels of an STR run: reference, model and output; control; estimates against true parameters."""
+    fig, axes = new_figure(3, 1, figsize=(9.0, 7.5), sharex=True)
+    axes[0].plot(res.t, res.uc, color="gray", ls=":", lw=1, label=r"reference $u_c$")
+    axes[0].plot(res.t, res.ym, color="black", lw=2.2, alpha=0.4, label=r"model $y_m$")
+    axes[0].plot(res.t, res.y, color="tab:blue", lw=1.2, label="output y")
+    axes[0].set_ylabel("output")
+    axes[0].set_ylim(-2.5, 2.5)
+    axes[0].legend(loc="upper right", ncol=3)
+    jumps = np.flatnonzero(np.any(np.diff(res.theta_true, axis=0) != 0, axis=1))
+    when = f"; plant jumps at k = {jumps[0] + 1}" if jumps.size else ""
+    axes[0].set_title(f"Indirect self-tuning regulator (RLS + pole placement){when}")
+    axes[1].step(res.t, res.u, where="post", color="tab:purple", lw=1)
+    axes[1].set_ylabel("control u")
+    names = (r"$a_1$", r"$a_2$", r"$b_0$", r"$b_1$")
+    for i, col in enumerate(("tab:blue", "tab:orange", "tab:green", "tab:red")):
+        axes[2].plot(res.t, res.theta[:, i], color=col, lw=1.3, label=f"estimate {names[i]}")
+        axes[2].plot(res.t, res.theta_true[:, i], color=col, ls="--", lw=1)
+    axes[2].set_ylabel("parameter (dashed: true)")
+    axes[2].set_xlabel("sample k (h = 0.5 s)")
+    axes[2].legend(loc="upper right", ncol=4)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    return fig
