@@ -1,0 +1,828 @@
+"""Chapter 10.1-10.2: weighted least squares (WLS/MLE), Lemma 1 and the Kalman filter.
+
+The module follows the project's three layers:
+
+1. **Estimators** (pure functions): :func:`wls` (10.6)/(10.8) and the cost
+   :func:`wls_cost` (10.3) with its gradient :func:`wls_gradient` (10.4)/(10.5);
+   :func:`lemma1_update` (10.11)/(10.12) and the stacked batch problem
+   :func:`stacked_wls` (10.14)-(10.16); the Kalman filter time update :func:`kf_predict`
+   (10.20)/(10.21) with the control term ``B u`` and the measurement update
+   :func:`kf_update` in three algebraically equal forms -- ``"information"``
+   (10.22)/(10.23), ``"gain"`` (10.24)-(10.30) and ``"joseph"`` -- and the whole
+   recursion :func:`kalman_filter`.
+2. **Analysis**: the steady state from the discrete algebraic Riccati equation
+   (:func:`steady_state`), the error covariance of an arbitrary gain
+   (:func:`covariance_for_gain`, :func:`steady_state_for_gain`), consistency statistics
+   (:func:`nees`, :func:`nis`, :func:`chi2_band`), and the constant-velocity tracking
+   example (:func:`constant_velocity_model`, :func:`simulate`).
+3. **Widget**: :func:`tracking_figure` -> :func:`qr_view` -> :func:`qr_widget`, the
+   filter's Q/R against the true noise levels.
+
+Default measurement update
+--------------------------
+``form="joseph"``: ``P = (I - K C) P^- (I - K C)^T + K R K^T`` with ``K`` from (10.26).
+It is a sum of two positive semidefinite terms, so rounding can not make ``P``
+indefinite, and it is the right covariance for *any* gain ``K`` (the optimality check
+uses exactly that).  The gain form (10.30) subtracts two nearly equal matrices and
+loses symmetry and definiteness when ``R`` is small compared with ``C P^- C^T``; the
+information form (10.23) inverts ``P^-`` and fails when ``P^-`` is (nearly) singular.
+The notebook shows both failures.
+
+Errata of the chapter are listed in ``ERRATA.md`` (entries 10-x).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.stats
+
+from .plotting import new_figure
+from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar
+from .widgets import ViewResult, interactive_view, int_slider, log_slider
+
+FORMS = ("joseph", "gain", "information")
+
+# ----------------------------------------------------------------------------------------
+# Shared checks
+# ----------------------------------------------------------------------------------------
+
+
+def _covariance(name, value, size=None, *, strict=True):
+    """A symmetric positive (semi)definite ``size x size`` covariance, else ValueError."""
+    arr = as_matrix(name, value, square=True)
+    if size is not None and arr.shape[0] != size:
+        raise ValueError(f"{name}: must have shape ({size}, {size}), got {arr.shape}")
+    return check_definite(name, arr, strict=strict)
+
+
+def _chol(name, M):
+    """Lower Cholesky factor of ``M`` with a message saying which matrix failed and why."""
+    try:
+        return np.linalg.cholesky(M)
+    except np.linalg.LinAlgError:
+        eig = np.linalg.eigvalsh((M + M.T) / 2)
+        raise ValueError(
+            f"{name}: Cholesky factorization failed, the matrix is not positive definite "
+            f"(smallest eigenvalue {eig[0]:.3g}); check that it is a valid covariance "
+            f"(symmetric, positive definite), e.g. use the Joseph-form update or add a small "
+            f"multiple of the identity") from None
+
+
+# ----------------------------------------------------------------------------------------
+# 10.1 Weighted least squares
+# ----------------------------------------------------------------------------------------
+
+
+def _wls_args(H, R, y):
+    H = as_matrix("H", H)
+    m, n = H.shape
+    if m < n:
+        raise ValueError(f"H: needs m >= n rows (m={m}, n={n}) for instantaneous observability")
+    R = _covariance("R", R, m)
+    y = as_vector("y", y, size=m)
+    return H, R, y
+
+
+def wls(H, R, y):
+    """Weighted least squares / maximum likelihood estimate of ``theta`` in (10.1).
+
+    ``y = H theta + v``, ``v ~ N(0, R)``.  Returns the estimate (10.6)
+    ``theta = (H^T R^-1 H)^-1 H^T R^-1 y`` and its error covariance (10.8)
+    ``P = (H^T R^-1 H)^-1``.  ``R`` may be any symmetric positive definite matrix (not
+    only the diagonal one of the derivation).
+
+    Parameters
+    ----------
+    H : array_like, shape (m, n), m >= n, full column rank
+    R : array_like, shape (m, m), symmetric positive definite
+    y : array_like, shape (m,)
+
+    Returns
+    -------
+    theta : ndarray, shape (n,)
+    P : ndarray, shape (n, n)
+    """
+    H, R, y = _wls_args(H, R, y)
+    Lr = _chol("R", R)
+    Hw = scipy.linalg.solve_triangular(Lr, H, lower=True)     # R^-1/2 H
+    yw = scipy.linalg.solve_triangular(Lr, y, lower=True)
+    info = Hw.T @ Hw                                          # H^T R^-1 H
+    if np.linalg.cond(info) > 1e12:
+        raise ValueError("H: H^T R^-1 H is singular (H must have full column rank n)")
+    P = np.linalg.inv(info)
+    P = (P + P.T) / 2
+    theta = np.linalg.solve(info, Hw.T @ yw)
+    return theta, P
+
+
+def wls_cost(theta, H, R, y, *, sign: str = "seed") -> float:
+    """The cost of (10.3).
+
+    ``sign="seed"`` returns the seed's ``J = -sum_i (y_i - H_i theta)^2 / (2 sigma_i^2)``
+    (the log-likelihood up to a constant, which is *concave* and must be **maximized**);
+    ``sign="convex"`` returns ``+sum ...``, the convex cost that is minimized.  For a
+    non-diagonal ``R`` the sum is the quadratic form ``(y - H theta)^T R^-1 (y - H theta) / 2``.
+    """
+    H, R, y = _wls_args(H, R, y)
+    theta = as_vector("theta", theta, size=H.shape[1])
+    r = y - H @ theta
+    value = 0.5 * float(r @ np.linalg.solve(R, r))
+    if sign == "seed":
+        return -value
+    if sign == "convex":
+        return value
+    raise ValueError(f"sign: must be 'seed' or 'convex', got {sign!r}")
+
+
+def wls_gradient(theta, H, R, y, *, sign: str = "seed") -> np.ndarray:
+    """Gradient (denominator layout, a column) of :func:`wls_cost`.
+
+    For the seed's ``J`` this is (10.4)/(10.5): ``H^T R^-1 (y - H theta)``; for the convex
+    cost it is the negative of that.  Both vanish at the WLS estimate (10.6).
+    """
+    H, R, y = _wls_args(H, R, y)
+    theta = as_vector("theta", theta, size=H.shape[1])
+    g = H.T @ np.linalg.solve(R, y - H @ theta)
+    if sign == "seed":
+        return g
+    if sign == "convex":
+        return -g
+    raise ValueError(f"sign: must be 'seed' or 'convex', got {sign!r}")
+
+
+def wls_gradient_sum(theta, H, R, y) -> np.ndarray:
+    """(10.4) literally: ``sum_i H_i^T (y_i - H_i theta) / sigma_i^2`` for a **diagonal** R."""
+    H, R, y = _wls_args(H, R, y)
+    theta = as_vector("theta", theta, size=H.shape[1])
+    if np.any(np.abs(R - np.diag(np.diag(R))) > 0):
+        raise ValueError("R: must be diagonal for the sum form (10.4)")
+    sigma2 = np.diag(R)
+    return sum(H[i] * (y[i] - H[i] @ theta) / sigma2[i] for i in range(H.shape[0]))
+
+
+def wls_monte_carlo(H, R, theta, n_trials: int, rng):
+    """Estimation errors ``theta_hat - theta`` (10.7) of :func:`wls` on ``n_trials`` draws.
+
+    Returns
+    -------
+    errors : ndarray, shape (n_trials, n)
+    P : ndarray, shape (n, n), the predicted covariance (10.8)
+    """
+    H = as_matrix("H", H)
+    m, n = H.shape
+    R = _covariance("R", R, m)
+    theta = as_vector("theta", theta, size=n)
+    n_trials = check_int("n_trials", n_trials, low=2)
+    V = rng.standard_normal((n_trials, m)) @ _chol("R", R).T
+    Y = theta @ H.T + V
+    _, P = wls(H, R, Y[0])
+    # all trials at once: the estimator is linear in y, theta_hat = M y
+    M = P @ H.T @ np.linalg.inv(R)
+    return Y @ M.T - theta, P
+
+
+# ----------------------------------------------------------------------------------------
+# Lemma 1: sequential update == stacked batch WLS
+# ----------------------------------------------------------------------------------------
+
+
+def _prior_args(theta_prior, P_prior, H, R, y):
+    theta_prior = as_vector("theta_prior", theta_prior)
+    n = theta_prior.size
+    P_prior = _covariance("P_prior", P_prior, n)
+    H = as_matrix("H", H, shape=(None, n))
+    m = H.shape[0]
+    R = _covariance("R", R, m)
+    y = as_vector("y", y, size=m)
+    return theta_prior, P_prior, H, R, y
+
+
+def lemma1_update(theta_prior, P_prior, H, R, y):
+    """Lemma 1, (10.11)/(10.12): fuse a prior estimate with new measurements.
+
+    ``P = ((P^-)^-1 + H^T R^-1 H)^-1`` and
+    ``theta = theta^- + P H^T R^-1 (y - H theta^-)``.  (The seed prints the prior's
+    inverse as ``P^-1``; it is ``(P^-)^-1``, see ERRATA 10-2.)  Here ``m < n`` is allowed:
+    the prior makes the problem observable.
+    """
+    theta_prior, P_prior, H, R, y = _prior_args(theta_prior, P_prior, H, R, y)
+    Rinv = np.linalg.inv(R)
+    P = np.linalg.inv(np.linalg.inv(P_prior) + H.T @ Rinv @ H)
+    P = (P + P.T) / 2
+    theta = theta_prior + P @ H.T @ Rinv @ (y - H @ theta_prior)
+    return theta, P
+
+
+def stacked_wls(theta_prior, P_prior, H, R, y):
+    """The proof of Lemma 1: the prior as a measurement (10.13), stacked as in (10.14).
+
+    ``[theta^-; y] = [I; H] theta + [eps; v]`` with ``Cov = diag(P^-, R)``, solved by the
+    batch WLS (10.6)/(10.8); this gives (10.15)/(10.16).  The transpose of ``[I; H]`` is
+    ``[I  H^T]`` (the seed prints ``[I  H]``, ERRATA 10-3).
+    """
+    theta_prior, P_prior, H, R, y = _prior_args(theta_prior, P_prior, H, R, y)
+    n = theta_prior.size
+    Hs = np.vstack([np.eye(n), H])
+    Rs = scipy.linalg.block_diag(P_prior, R)
+    return wls(Hs, Rs, np.concatenate([theta_prior, y]))
+
+
+# ----------------------------------------------------------------------------------------
+# 10.2 Kalman filter
+# ----------------------------------------------------------------------------------------
+
+
+def kf_predict(x, P, A, Q, *, G=None, B=None, u=None):
+    """Time update (10.20)/(10.21) with the control term the seed says is easy to add.
+
+    ``x^- = A x + B u`` and ``P^- = A P A^T + G Q G^T``; the known input ``B u`` moves
+    the mean only.  ``G`` defaults to the identity (then ``Q`` is ``n x n``).
+
+    Returns
+    -------
+    x_prior : ndarray, shape (n,)
+    P_prior : ndarray, shape (n, n)
+    """
+    x = as_vector("x", x)
+    n = x.size
+    P = _covariance("P", P, n, strict=False)
+    A = as_matrix("A", A, shape=(n, n))
+    G = np.eye(n) if G is None else as_matrix("G", G, shape=(n, None))
+    Q = _covariance("Q", Q, G.shape[1], strict=False)
+    x_prior = A @ x
+    if B is not None or u is not None:
+        if B is None or u is None:
+            raise ValueError("B: B and u must be given together")
+        B = as_matrix("B", B, shape=(n, None))
+        u = as_vector("u", u, size=B.shape[1])
+        x_prior = x_prior + B @ u
+    P_prior = A @ P @ A.T + G @ Q @ G.T
+    return x_prior, (P_prior + P_prior.T) / 2
+
+
+@dataclass
+class KFUpdate:
+    """Result of one measurement update."""
+
+    x: np.ndarray          #: posterior estimate x(k)
+    P: np.ndarray          #: posterior covariance P(k)
+    K: np.ndarray          #: gain K(k), (10.24)/(10.26)
+    innovation: np.ndarray  #: y(k) - C x^-(k)
+    S: np.ndarray          #: innovation covariance P_yy(k), (10.27)
+
+
+def _information_inverse(P_prior, CtRinvC):
+    """``((P^-)^-1 + C^T R^-1 C)^-1`` of (10.23), refusing a numerically singular ``P^-``."""
+    if np.linalg.cond(P_prior) > 1e14:
+        raise ValueError(f"P_prior: numerically singular (condition number {np.linalg.cond(P_prior):.2g}); "
+                         "the information form (10.23) needs (P^-)^-1 -- use form='joseph'")
+    info = np.linalg.inv(P_prior) + CtRinvC
+    if np.linalg.cond(info) > 1e14:
+        raise ValueError("P_prior: (P^-)^-1 + C^T R^-1 C is numerically singular; "
+                         "the information form (10.23) fails here -- use form='joseph'")
+    return np.linalg.inv(info)
+
+
+def _update(x_prior, P_prior, y, C, R, form, I=None):
+    """Measurement update on validated arrays (the inner loop of :func:`kalman_filter`)."""
+    n = x_prior.size
+    innovation = y - C @ x_prior
+    PCt = P_prior @ C.T                                        # P_xy, (10.28)
+    S = C @ PCt + R                                            # P_yy, (10.27)
+    if form == "information":
+        Rinv = np.linalg.inv(R)
+        P = _information_inverse(P_prior, C.T @ Rinv @ C)            # (10.23)
+        K = P @ C.T @ Rinv                                     # (10.24)
+        x = x_prior + K @ innovation                           # (10.22)
+    else:
+        K = np.linalg.solve(S, PCt.T).T                        # (10.26)
+        x = x_prior + K @ innovation                           # (10.25)
+        if form == "gain":
+            P = P_prior - K @ S @ K.T                          # (10.30)
+        else:
+            IKC = (I if I is not None else np.eye(n)) - K @ C
+            P = IKC @ P_prior @ IKC.T + K @ R @ K.T            # Joseph form
+            P = (P + P.T) / 2
+    return KFUpdate(x, P, K, innovation, S)
+
+
+def kf_update(x_prior, P_prior, y, C, R, *, form: str = "joseph") -> KFUpdate:
+    """Measurement update of the Kalman filter in one of three equal forms.
+
+    Parameters
+    ----------
+    x_prior, P_prior : prior estimate ``x^-(k)`` and covariance ``P^-(k)``
+    y : array_like, shape (m,), the measurement ``y(k)``; NaN/inf is refused
+    C : array_like, shape (m, n)
+    R : array_like, shape (m, m), symmetric positive definite
+    form : {"joseph", "gain", "information"}
+        ``"information"``: (10.22)/(10.23), needs ``P^-`` nonsingular.
+        ``"gain"``: ``K = P^- C^T P_yy^-1`` (10.26)-(10.28), (10.25), ``P = P^- - K P_yy K^T`` (10.30).
+        ``"joseph"`` (default): same ``K``, ``P = (I-KC) P^- (I-KC)^T + K R K^T``.
+
+    Returns
+    -------
+    KFUpdate
+    """
+    if form not in FORMS:
+        raise ValueError(f"form: must be one of {FORMS}, got {form!r}")
+    x_prior = as_vector("x_prior", x_prior)
+    n = x_prior.size
+    P_prior = _covariance("P_prior", P_prior, n, strict=(form == "information"))
+    C = as_matrix("C", C, shape=(None, n))
+    R = _covariance("R", R, C.shape[0])
+    y = as_vector("y", y, size=C.shape[0])
+    return _update(x_prior, P_prior, y, C, R, form)
+
+
+@dataclass
+class KFResult:
+    """Arrays of a Kalman filter run over ``N`` steps (index k = 0..N-1)."""
+
+    x_prior: np.ndarray   #: (N, n)
+    P_prior: np.ndarray   #: (N, n, n)
+    x: np.ndarray         #: (N, n) posterior estimates
+    P: np.ndarray         #: (N, n, n)
+    K: np.ndarray         #: (N, n, m)
+    innovation: np.ndarray  #: (N, m)
+    S: np.ndarray         #: (N, m, m)
+
+
+def kalman_filter(ys, x0, P0, A, C, Q, R, *, G=None, B=None, us=None, form: str = "joseph") -> KFResult:
+    """Run the Kalman filter (10.20)-(10.30) over measurements ``ys``.
+
+    ``x0, P0`` are the estimate and covariance at time 0 *before* the first measurement:
+    step 0 only updates with ``ys[0]``; step ``k >= 1`` predicts with
+    ``x^-(k) = A x(k-1) + B u(k-1)`` and then updates with ``ys[k]``.
+
+    Parameters
+    ----------
+    ys : array_like, shape (N, m); every entry finite
+    x0 : (n,), P0 : (n, n)
+    A : (n, n), C : (m, n), Q : (l, l) with G : (n, l) (default ``G = I``), R : (m, m)
+    B : (n, p) and us : (N, p), optional; ``us[k-1]`` drives the step to ``k``
+    form : see :func:`kf_update`
+    """
+    if form not in FORMS:
+        raise ValueError(f"form: must be one of {FORMS}, got {form!r}")
+    x = as_vector("x0", x0)
+    n = x.size
+    P = _covariance("P0", P0, n)
+    A = as_matrix("A", A, shape=(n, n))
+    C = as_matrix("C", C, shape=(None, n))
+    m = C.shape[0]
+    G = np.eye(n) if G is None else as_matrix("G", G, shape=(n, None))
+    Q = _covariance("Q", Q, G.shape[1], strict=False)
+    R = _covariance("R", R, m)
+    ys = np.asarray(ys, dtype=float)
+    if ys.ndim == 1 and m == 1:
+        ys = ys[:, None]
+    ys = as_matrix("ys", ys, shape=(None, m))
+    N = ys.shape[0]
+    Bu = np.zeros((N, n))
+    control = B is not None or us is not None
+    if control:
+        if B is None or us is None:
+            raise ValueError("B: B and us must be given together")
+        B = as_matrix("B", B, shape=(n, None))
+        us = np.asarray(us, dtype=float)
+        if us.ndim == 1 and B.shape[1] == 1:
+            us = us[:, None]
+        us = as_matrix("us", us, shape=(N, B.shape[1]))
+        Bu = us @ B.T
+    GQG = G @ Q @ G.T
+    out = KFResult(np.empty((N, n)), np.empty((N, n, n)), np.empty((N, n)), np.empty((N, n, n)),
+                   np.empty((N, n, m)), np.empty((N, m)), np.empty((N, m, m)))
+    xp, Pp = x, P
+    I = np.eye(n)
+    AT, CT = A.T, C.T
+    o_xp, o_Pp, o_x, o_P, o_K, o_nu, o_S = (out.x_prior, out.P_prior, out.x, out.P, out.K,
+                                            out.innovation, out.S)
+    inv, dot = np.linalg.inv, np.dot          # np.dot is faster than @ on tiny arrays
+    for k in range(N):
+        if k > 0:
+            xp = dot(A, x) + Bu[k - 1] if control else dot(A, x)      # (10.20) + B u
+            Pp = dot(dot(A, P), AT) + GQG                            # (10.21)
+        if form == "information":
+            r = _update(xp, Pp, ys[k], C, R, form, I)
+            x, P, K, nu, S = r.x, r.P, r.K, r.innovation, r.S
+        else:
+            nu = ys[k] - dot(C, xp)
+            PCt = dot(Pp, CT)                                        # P_xy (10.28)
+            S = dot(C, PCt) + R                                      # P_yy (10.27)
+            K = PCt / S[0, 0] if m == 1 else dot(PCt, inv(S))        # (10.26)
+            x = xp + dot(K, nu)                                      # (10.25)
+            if form == "gain":
+                P = Pp - dot(dot(K, S), K.T)                         # (10.30)
+            else:
+                IKC = I - dot(K, C)
+                P = dot(dot(IKC, Pp), IKC.T) + dot(dot(K, R), K.T)   # Joseph form
+                P = (P + P.T) * 0.5
+        o_xp[k], o_Pp[k], o_x[k], o_P[k], o_K[k], o_nu[k], o_S[k] = xp, Pp, x, P, K, nu, S
+    return out
+
+
+def covariance_recursion(P0, A, C, Q, R, n_steps: int, *, G=None, form: str = "joseph"):
+    """The covariance recursion alone (it does not depend on the data).
+
+    Returns
+    -------
+    P : ndarray, (n, n), the posterior covariance after ``n_steps`` steps
+    min_eig : float, the smallest eigenvalue of any posterior P seen (checked every step)
+    max_asym : float, the largest ``max|P - P^T|`` seen
+    """
+    if form not in FORMS:
+        raise ValueError(f"form: must be one of {FORMS}, got {form!r}")
+    n_steps = check_int("n_steps", n_steps, low=1)
+    P0 = np.asarray(P0, dtype=float)
+    n = _covariance("P0", P0).shape[0]
+    A = as_matrix("A", A, shape=(n, n))
+    C = as_matrix("C", C, shape=(None, n))
+    G = np.eye(n) if G is None else as_matrix("G", G, shape=(n, None))
+    GQG = G @ _covariance("Q", Q, G.shape[1], strict=False) @ G.T
+    R = _covariance("R", R, C.shape[0])
+    I = np.eye(n)
+    P = P0.copy()
+    min_eig, max_asym = np.inf, 0.0
+    for k in range(n_steps):
+        Pp = A @ P @ A.T + GQG if k > 0 else P
+        if form == "information":
+            P = _information_inverse(Pp, C.T @ np.linalg.solve(R, C))
+        else:
+            S = C @ Pp @ C.T + R
+            K = np.linalg.solve(S, C @ Pp).T
+            if form == "gain":
+                P = Pp - K @ S @ K.T
+            else:
+                IKC = I - K @ C
+                P = IKC @ Pp @ IKC.T + K @ R @ K.T
+                P = (P + P.T) / 2
+        max_asym = max(max_asym, float(np.max(np.abs(P - P.T))))
+        min_eig = min(min_eig, float(np.linalg.eigvalsh((P + P.T) / 2)[0]))
+    return P, min_eig, max_asym
+
+
+def constant_velocity_batch_covariance(n_meas: int, r: float, dt: float = 1.0, P0=None) -> np.ndarray:
+    """Exact posterior covariance of the constant-velocity state after ``n_meas`` position
+    measurements with **no** process noise, from the stacked WLS of (10.14).
+
+    With ``Q = 0`` every measurement is ``y_j = C A^{j-k} x_k + v_j``, ``C A^{-i} = [1, -i dt]``,
+    so the information matrix is ``(1/r) sum_i [1, -i dt]^T [1, -i dt]`` (integer sums, done
+    exactly) plus the prior's, ``A^{-(N-1)T} P0^-1 A^{-(N-1)}``.  The reference for the
+    ill-conditioned comparison of the three update forms.
+    """
+    from fractions import Fraction
+
+    n_meas = check_int("n_meas", n_meas, low=1)
+    r = check_scalar("r", r, low=0.0, low_open=True)
+    dt = check_scalar("dt", dt, low=0.0, low_open=True)
+    F = Fraction
+    s0, s1, s2 = n_meas, n_meas * (n_meas - 1) // 2, (n_meas - 1) * n_meas * (2 * n_meas - 1) // 6
+    rf, dtf = F(r), F(dt)
+    info = [[F(s0) / rf, -F(s1) * dtf / rf], [-F(s1) * dtf / rf, F(s2) * dtf * dtf / rf]]
+    if P0 is not None:
+        P0 = _covariance("P0", P0, 2)
+        Ainv = np.array([[1.0, -(n_meas - 1) * dt], [0.0, 1.0]])
+        prior = Ainv.T @ np.linalg.inv(P0) @ Ainv
+        info = [[info[i][j] + F(float(prior[i, j])) for j in range(2)] for i in range(2)]
+    det = info[0][0] * info[1][1] - info[0][1] * info[1][0]      # exact rational arithmetic
+    P = np.array([[float(info[1][1] / det), float(-info[0][1] / det)],
+                  [float(-info[1][0] / det), float(info[0][0] / det)]])
+    return (P + P.T) / 2
+
+
+# ----------------------------------------------------------------------------------------
+# Steady state and optimality
+# ----------------------------------------------------------------------------------------
+
+
+def steady_state(A, C, Q, R, *, G=None):
+    """Steady-state covariances and gain from the filter's discrete algebraic Riccati equation.
+
+    The prior covariance ``P^-`` of (10.21)/(10.29) converges (for (A, C) detectable and
+    (A, G Q^1/2) stabilizable) to the solution of
+    ``P^- = A (P^- - P^- C^T (C P^- C^T + R)^-1 C P^-) A^T + G Q G^T``, the control DARE
+    with the transposed arguments ``A^T, C^T``: ``scipy.linalg.solve_discrete_are(A.T, C.T, GQG^T, R)``.
+
+    Returns
+    -------
+    P_prior : (n, n), P_post : (n, n), K : (n, m)
+    """
+    A = as_matrix("A", A, square=True)
+    n = A.shape[0]
+    C = as_matrix("C", C, shape=(None, n))
+    G = np.eye(n) if G is None else as_matrix("G", G, shape=(n, None))
+    GQG = G @ _covariance("Q", Q, G.shape[1], strict=False) @ G.T
+    R = _covariance("R", R, C.shape[0])
+    P_prior = scipy.linalg.solve_discrete_are(A.T, C.T, GQG, R)
+    P_prior = (P_prior + P_prior.T) / 2
+    S = C @ P_prior @ C.T + R
+    K = np.linalg.solve(S, C @ P_prior).T
+    P_post = P_prior - K @ S @ K.T
+    return P_prior, (P_post + P_post.T) / 2, K
+
+
+def covariance_for_gain(P_prior, C, R, K):
+    """Posterior error covariance of ``x = x^- + K (y - C x^-)`` for an **arbitrary** gain K.
+
+    ``P(K) = (I - K C) P^- (I - K C)^T + K R K^T`` (the Joseph form).  With
+    ``S = C P^- C^T + R`` and the Kalman gain ``K* = P^- C^T S^-1`` (10.26),
+    ``P(K) = P(K*) + (K - K*) S (K - K*)^T``, so ``trace P(K) >= trace P(K*)``.
+    """
+    P_prior = _covariance("P_prior", P_prior, strict=False)
+    n = P_prior.shape[0]
+    C = as_matrix("C", C, shape=(None, n))
+    R = _covariance("R", R, C.shape[0])
+    K = as_matrix("K", K, shape=(n, C.shape[0]))
+    IKC = np.eye(n) - K @ C
+    P = IKC @ P_prior @ IKC.T + K @ R @ K.T
+    return (P + P.T) / 2
+
+
+def steady_state_for_gain(A, C, Q, R, K, *, G=None):
+    """Steady-state prior and posterior covariances of a filter run with a **fixed** gain K.
+
+    The prior obeys ``P^- = A P(K) A^T + G Q G^T`` with ``P(K)`` from
+    :func:`covariance_for_gain`, a discrete Lyapunov equation in ``P^-`` with the matrix
+    ``A (I - K C)``, which must be stable (spectral radius < 1).
+    """
+    A = as_matrix("A", A, square=True)
+    n = A.shape[0]
+    C = as_matrix("C", C, shape=(None, n))
+    G = np.eye(n) if G is None else as_matrix("G", G, shape=(n, None))
+    GQG = G @ _covariance("Q", Q, G.shape[1], strict=False) @ G.T
+    R = _covariance("R", R, C.shape[0])
+    K = as_matrix("K", K, shape=(n, C.shape[0]))
+    F = A @ (np.eye(n) - K @ C)
+    rho = float(np.max(np.abs(np.linalg.eigvals(F))))
+    if rho >= 1:
+        raise ValueError(f"K: A (I - K C) must be stable, spectral radius {rho:.3g} >= 1")
+    P_prior = scipy.linalg.solve_discrete_lyapunov(F, A @ K @ R @ K.T @ A.T + GQG)
+    P_prior = (P_prior + P_prior.T) / 2
+    return P_prior, covariance_for_gain(P_prior, C, R, K)
+
+
+def gain_monte_carlo(x_prior, P_prior, C, R, gains, n_draws: int, rng):
+    """Monte-Carlo estimate of ``trace P(K)`` for each gain in ``gains``.
+
+    Draws ``x ~ N(x^-, P^-)`` and ``y = C x + v`` ``n_draws`` times (the same draws for every
+    gain: common random numbers), updates with ``x^- + K (y - C x^-)`` and returns, per gain,
+    the sample mean of ``|x_hat - x|^2`` and its standard error ``sd / sqrt(n_draws)``.
+    """
+    x_prior = as_vector("x_prior", x_prior)
+    n = x_prior.size
+    P_prior = _covariance("P_prior", P_prior, n)
+    C = as_matrix("C", C, shape=(None, n))
+    R = _covariance("R", R, C.shape[0])
+    n_draws = check_int("n_draws", n_draws, low=2)
+    X = x_prior + rng.standard_normal((n_draws, n)) @ _chol("P_prior", P_prior).T
+    nu = X @ C.T + rng.standard_normal((n_draws, C.shape[0])) @ _chol("R", R).T - C @ x_prior
+    means, ses = [], []
+    for K in gains:
+        K = as_matrix("K", K, shape=(n, C.shape[0]))
+        sq = np.sum((x_prior + nu @ K.T - X) ** 2, axis=1)
+        means.append(float(sq.mean()))
+        ses.append(float(sq.std(ddof=1) / np.sqrt(n_draws)))
+    return np.array(means), np.array(ses)
+
+
+# ----------------------------------------------------------------------------------------
+# Consistency statistics
+# ----------------------------------------------------------------------------------------
+
+
+def nees(errors, P) -> np.ndarray:
+    """Normalized estimation error squared ``e_k^T P_k^-1 e_k`` for each step (chi2 with n dof)."""
+    errors = np.asarray(errors, dtype=float)
+    P = np.asarray(P, dtype=float)
+    if errors.ndim != 2 or P.shape != errors.shape + errors.shape[1:]:
+        raise ValueError(f"P: must have shape (N, n, n) matching errors {errors.shape}, got {P.shape}")
+    return np.einsum("ki,ki->k", errors, np.linalg.solve(P, errors[..., None])[..., 0])
+
+
+def nis(innovations, S) -> np.ndarray:
+    """Normalized innovation squared ``nu_k^T S_k^-1 nu_k`` (chi2 with m dof)."""
+    return nees(innovations, S)
+
+
+def chi2_band(dof: int, n_steps: int, level: float = 0.95):
+    """Two-sided ``level`` band of the time average of ``n_steps`` independent chi2(dof) values."""
+    dof = check_int("dof", dof, low=1)
+    n_steps = check_int("n_steps", n_steps, low=1)
+    level = check_scalar("level", level, low=0.0, high=1.0, low_open=True, high_open=True)
+    a = (1 - level) / 2
+    lo, hi = scipy.stats.chi2.ppf([a, 1 - a], dof * n_steps) / n_steps
+    return float(lo), float(hi)
+
+
+def consistency_verdict(value: float, band) -> str:
+    """``"consistent"``, ``"overconfident"`` (statistic above the band) or ``"underconfident"``."""
+    lo, hi = band
+    if value > hi:
+        return "overconfident"
+    if value < lo:
+        return "underconfident"
+    return "consistent"
+
+
+# ----------------------------------------------------------------------------------------
+# Example: constant-velocity tracking from noisy positions
+# ----------------------------------------------------------------------------------------
+
+
+def constant_velocity_model(dt: float = 1.0, q: float = 0.01, r: float = 1.0):
+    """Constant-velocity target, position measured: the example of the notebook.
+
+    State ``x = [position (m), velocity (m/s)]``; ``A = [[1, dt], [0, 1]]``; the process
+    noise is a random acceleration ``w`` (m/s^2) of variance ``q`` per step entering through
+    ``G = [dt^2/2, dt]^T``; ``y = [1, 0] x + v`` with ``Var v = r`` (m^2).  ``B = G``
+    lets a known acceleration command ``u`` be added.
+
+    Returns
+    -------
+    dict with A, B, C, G, Q, R
+    """
+    dt = check_scalar("dt", dt, low=0.0, low_open=True)
+    q = check_scalar("q", q, low=0.0)
+    r = check_scalar("r", r, low=0.0, low_open=True)
+    G = np.array([[dt**2 / 2], [dt]])
+    return {"A": np.array([[1.0, dt], [0.0, 1.0]]), "B": G.copy(), "C": np.array([[1.0, 0.0]]),
+            "G": G, "Q": np.array([[q]]), "R": np.array([[r]])}
+
+
+def simulate(A, C, Q, R, x0, n_steps: int, rng, *, G=None, B=None, us=None):
+    """Simulate (10.9)/(10.10) (with optional ``B u``) from the true initial state ``x0``.
+
+    Returns
+    -------
+    xs : (N, n) true states x(0..N-1); ys : (N, m) measurements y(k) = C x(k) + v(k)
+    """
+    x = as_vector("x0", x0)
+    n = x.size
+    A = as_matrix("A", A, shape=(n, n))
+    C = as_matrix("C", C, shape=(None, n))
+    G = np.eye(n) if G is None else as_matrix("G", G, shape=(n, None))
+    Q = _covariance("Q", Q, G.shape[1], strict=False)
+    R = _covariance("R", R, C.shape[0])
+    n_steps = check_int("n_steps", n_steps, low=1)
+    eq, Vq = np.linalg.eigh(Q)
+    Lq = Vq * np.sqrt(np.maximum(eq, 0.0))            # Lq Lq^T = Q, also for singular Q
+    Lr = _chol("R", R)
+    W = rng.standard_normal((n_steps, Q.shape[0])) @ Lq.T
+    V = rng.standard_normal((n_steps, C.shape[0])) @ Lr.T
+    Bu = np.zeros((n_steps, n))
+    if B is not None:
+        B = as_matrix("B", B, shape=(n, None))
+        us = np.asarray(us, dtype=float).reshape(n_steps, B.shape[1])
+        Bu = us @ B.T
+    xs = np.empty((n_steps, n))
+    for k in range(n_steps):
+        xs[k] = x
+        x = A @ x + G @ W[k] + Bu[k]
+    return xs, xs @ C.T + V
+
+
+# ----------------------------------------------------------------------------------------
+# Widget: the filter's Q and R against the true noise levels
+# ----------------------------------------------------------------------------------------
+
+QR_STEPS = 200
+QR_DT = 1.0
+
+
+@dataclass
+class TrackingRun:
+    """Everything the Q/R widget draws."""
+
+    t: np.ndarray
+    xs: np.ndarray
+    ys: np.ndarray
+    kf: KFResult
+    nees: np.ndarray
+    nis: np.ndarray
+    nees_band: tuple
+    nis_band: tuple
+    rmse: np.ndarray
+    verdict: str
+
+
+def tracking_run(q_filter=0.01, r_filter=1.0, q_true=0.01, r_true=1.0, seed=0, n_steps=QR_STEPS):
+    """Simulate the constant-velocity target with the true noise and filter it with (q, r)_filter.
+
+    The NEES/NIS averages skip the first 10 steps (the transient from the vague prior).
+    """
+    for name, v in (("q_filter", q_filter), ("q_true", q_true)):
+        check_scalar(name, v, low=0.0, low_open=True)
+    for name, v in (("r_filter", r_filter), ("r_true", r_true)):
+        check_scalar(name, v, low=0.0, low_open=True)
+    seed = check_int("seed", seed, low=0)
+    rng = np.random.default_rng(seed)
+    true = constant_velocity_model(QR_DT, q_true, r_true)
+    filt = constant_velocity_model(QR_DT, q_filter, r_filter)
+    x0 = np.array([0.0, 1.0])
+    P0 = np.diag([4.0 * r_true + 1.0, 1.0])
+    x_start = x0 + rng.standard_normal(2) * np.sqrt(np.diag(P0))   # truth drawn from the prior
+    xs, ys = simulate(true["A"], true["C"], true["Q"], true["R"], x_start, n_steps, rng, G=true["G"])
+    kf = kalman_filter(ys, x0, P0, filt["A"], filt["C"], filt["Q"], filt["R"], G=filt["G"])
+    e = kf.x - xs
+    skip = 10
+    ne = nees(e, kf.P)
+    ni = nis(kf.innovation, kf.S)
+    nb = chi2_band(2, n_steps - skip)
+    ib = chi2_band(1, n_steps - skip)
+    v1 = consistency_verdict(float(ne[skip:].mean()), nb)
+    v2 = consistency_verdict(float(ni[skip:].mean()), ib)
+    verdict = "consistent" if v1 == v2 == "consistent" else (v1 if v1 != "consistent" else v2)
+    rmse = np.sqrt(np.mean(e[skip:] ** 2, axis=0))
+    return TrackingRun(np.arange(n_steps) * QR_DT, xs, ys, kf, ne, ni, nb, ib, rmse, verdict)
+
+
+def fixed_layout_figure(nrows, ncols, *, figsize, **gridspec):
+    """:func:`helpers.plotting.new_figure` with fixed margins instead of constrained layout.
+
+    Constrained layout measures every text box on each draw and costs about 40% of the
+    render time of a four-panel figure; widgets that redraw on every slider release use
+    fixed gridspec margins (``left``, ``right``, ``bottom``, ``top``, ``wspace``, ``hspace``).
+    """
+    fig, axes = new_figure(nrows, ncols, figsize=figsize, gridspec_kw=gridspec)
+    fig.set_layout_engine("none")
+    return fig, axes
+
+
+def tracking_figure(run: TrackingRun, *, title: str = ""):
+    """Four panels: position and velocity errors (truth - estimate, +-2 sigma), innovations, NEES/NIS."""
+    fig, axes = fixed_layout_figure(2, 2, figsize=(11.0, 6.6), left=0.07, right=0.985, bottom=0.075,
+                                    top=0.9, wspace=0.2, hspace=0.42)
+    t, kf = run.t, run.kf
+    for i, (ax, name, unit) in enumerate(zip(axes[0], ("position", "velocity"), ("m", "m/s"))):
+        err = run.xs[:, i] - kf.x[:, i]
+        sd = np.sqrt(kf.P[:, i, i])
+        ax.fill_between(t, -2 * sd, 2 * sd, color="tab:blue", alpha=0.25, label=r"$\pm 2\sigma$ of filter")
+        ax.plot(t, err, color="black", lw=1.0, label="truth - estimate")
+        ax.axhline(0, color="gray", lw=0.6)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(f"{name} error ({unit})")
+        ax.set_title(f"{name}: RMSE {run.rmse[i]:.3g} {unit}")
+        ax.legend(loc="upper right", fontsize=8)
+        lim = max(1.15 * float(np.max(np.abs(err[10:]))), 3 * float(np.median(sd)), 1e-6)
+        ax.set_ylim(-lim, lim)
+    ax = axes[1, 0]
+    s = np.sqrt(kf.S[:, 0, 0])
+    ax.fill_between(t, -2 * s, 2 * s, color="tab:orange", alpha=0.25, label=r"$\pm 2\sqrt{P_{yy}}$")
+    ax.plot(t, kf.innovation[:, 0], color="tab:red", lw=0.9, label=r"innovation $y - C\hat x^-$")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("innovation (m)")
+    ax.set_title("innovation sequence")
+    ax.legend(loc="upper right", fontsize=8)
+    lim = max(1.15 * float(np.max(np.abs(kf.innovation[10:, 0]))), 3 * float(np.median(s)))
+    ax.set_ylim(-lim, lim)
+    ax = axes[1, 1]
+    skip = 10
+    names = ["NEES / n  (n = 2)", "NIS / m  (m = 1)"]
+    values = [run.nees[skip:].mean() / 2, run.nis[skip:].mean()]
+    bands = [np.array(run.nees_band) / 2, np.array(run.nis_band)]
+    for j, (v, b) in enumerate(zip(values, bands)):
+        ok = b[0] <= v <= b[1]
+        ax.bar(j, v, color="tab:green" if ok else "tab:red", width=0.5)
+        ax.plot([j - 0.35, j + 0.35, np.nan, j - 0.35, j + 0.35], [b[0], b[0], np.nan, b[1], b[1]], "k--", lw=1,
+                label="95% band" if j == 0 else None)
+        ax.text(j, v, f"{v:.2f}", ha="center", va="bottom", fontsize=11)
+    ax.set_xticks([0, 1], names)
+    ax.set_ylabel("time average / dof")
+    ax.set_title(f"consistency (steps 10-{len(run.t) - 1}): {run.verdict}")
+    ax.axhline(1.0, color="gray", lw=0.6)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_ylim(0, max(max(values) * 1.25, 2.0))
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def qr_view(q_filter=0.01, r_filter=1.0, q_true=0.01, r_true=1.0, seed=0) -> ViewResult:
+    """Pure view of the Q/R widget: one line of readout with RMSE and the consistency verdict."""
+    run = tracking_run(q_filter, r_filter, q_true, r_true, seed)
+    skip = 10
+    readout = (f"filter q={q_filter:.3g} r={r_filter:.3g}, true q={q_true:.3g} r={r_true:.3g}: "
+               f"RMSE position {run.rmse[0]:.3g} m, velocity {run.rmse[1]:.3g} m/s; "
+               f"NEES/2 {run.nees[skip:].mean() / 2:.2f}, NIS {run.nis[skip:].mean():.2f} -> {run.verdict}")
+    fig = tracking_figure(run, title="Constant-velocity tracking: filter (q, r) vs. true noise")
+    return ViewResult(readout=readout, figure=fig, data=run)
+
+
+def qr_widget(q_filter=0.01, r_filter=1.0, q_true=0.01, r_true=1.0, seed=0):
+    """Log sliders for the filter's and the true process/measurement variances, and the seed.
+
+    ``q`` is the variance of the random acceleration (m^2/s^4), ``r`` of the position
+    measurement (m^2); both span 1e-4 ... 1e2.
+    """
+    return interactive_view(
+        qr_view,
+        q_filter=log_slider("filter q", -4, 2, q_filter),
+        r_filter=log_slider("filter r", -4, 2, r_filter),
+        q_true=log_slider("true q", -4, 2, q_true),
+        r_true=log_slider("true r", -4, 2, r_true),
+        seed=int_slider("seed", 0, 99, seed),
+    )
