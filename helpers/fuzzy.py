@@ -1,0 +1,711 @@
+"""Chapter 12 applications: the vibration-detection example (12.5.1), a fuzzy PD controller
+(12.2.3-12.2.4), a Takagi-Sugeno model identified by least squares (12.3), ANFIS-style
+auto-tuning (12.4), and the figure builders and widget of the notebook.
+
+The fuzzy-set algebra lives in :mod:`helpers.fuzzy_sets` and the Mamdani engine in
+:mod:`helpers.fuzzy_inference`; this module only assembles them.
+
+Vibration detection (12.5.1)
+----------------------------
+* :func:`vibration_fis` is the seed's ``mamfis`` set-up (3 + 2 input sets, 4 output sets,
+  the 7 rules of :data:`VIBRATION_RULES`), with optional membership-function overrides.
+* :func:`measured_torque` generates the seed's test signal with seeded Gaussian noise
+  (MATLAB's ``normrnd`` stream cannot be reproduced, so the noise realisation differs);
+  :func:`amplitude_spectrum` is the seed's single-sided FFT amplitude spectrum and
+  :func:`dominant_oscillation` picks the peak.
+* :func:`detect_vibration_scratch` translates the seed's from-scratch MATLAB program line by
+  line -- including its slip ``y(1) = max(y(2), ...)`` and its missing 7th rule -- with
+  switches to correct each, and to change the defuzzification method.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from . import numdiff
+from .fuzzy_inference import DEFUZZ_METHODS, MamdaniFIS, defuzz, gensurf
+from .fuzzy_sets import MF_FUNCTIONS, gbellmf, trapmf
+from .plotting import new_figure
+from .validation import as_vector, check_int, check_scalar
+from .widgets import ViewResult, float_slider, interactive_view
+
+# ----------------------------------------------------------------------------------------
+# 12.5.1 Vibration detection
+# ----------------------------------------------------------------------------------------
+
+FREQ_MFS = {"low": ("trapmf", (-1.0, 0.0, 0.05, 0.15)),
+            "fine": ("trapmf", (0.05, 0.15, 0.25, 0.35)),
+            "high": ("trapmf", (0.25, 0.40, 0.5, 1.0))}
+AMP_MFS = {"low": ("gbellmf", (4.0, 10.0, -2.0)),
+           "fine": ("gbellmf", (5.0, 5.0, 8.0))}
+LIKELIHOOD_MFS = {"very_unlikely": ("gbellmf", (0.2, 5.0, 0.0)),
+                  "unlikely": ("gbellmf", (0.15, 3.0, 0.3)),
+                  "likely": ("gbellmf", (0.15, 3.0, 0.6)),
+                  "very_likely": ("gbellmf", (0.3, 5.0, 1.0))}
+FREQ_RANGE, AMP_RANGE, LIKELIHOOD_RANGE = (0.0, 0.5), (0.0, 10.0), (0.0, 1.0)
+
+#: The seed's 7 rules, verbatim (the first six are the from-scratch program's).
+VIBRATION_RULES = (
+    "if torque_frequency is fine and torque_amplitude is fine then vibration_likelihood is very_likely",
+    "if torque_frequency is fine and torque_amplitude is low then vibration_likelihood is likely",
+    "if torque_frequency is high and torque_amplitude is fine then vibration_likelihood is likely",
+    "if torque_frequency is high and torque_amplitude is low then vibration_likelihood is unlikely",
+    "if torque_frequency is low and torque_amplitude is fine then vibration_likelihood is likely",
+    "if torque_frequency is low and torque_amplitude is low then vibration_likelihood is very_unlikely",
+    "if torque_amplitude is fine then vibration_likelihood is likely",
+)
+
+
+def vibration_fis(freq_mfs=None, amp_mfs=None, *, rules=VIBRATION_RULES,
+                  defuzz_method: str = "centroid", num_points: int = 101) -> MamdaniFIS:
+    """The seed's ``vd_fis`` (``mamfis`` defaults: min / max / min / max / centroid, 101 points).
+
+    ``freq_mfs`` / ``amp_mfs`` override the parameter vectors by term name, e.g.
+    ``{"fine": (0.05, 0.15, 0.25, 0.35)}``; invalid vectors raise ``ValueError``.
+    """
+    fis = MamdaniFIS("vd_fis", defuzz_method=defuzz_method, num_points=num_points)
+    fis.add_input("torque_frequency", FREQ_RANGE)
+    fis.add_input("torque_amplitude", AMP_RANGE)
+    fis.add_output("vibration_likelihood", LIKELIHOOD_RANGE)
+    for var, table, over in (("torque_frequency", FREQ_MFS, freq_mfs),
+                             ("torque_amplitude", AMP_MFS, amp_mfs)):
+        over = {} if over is None else dict(over)
+        unknown = set(over) - set(table)
+        if unknown:
+            raise ValueError(f"{'freq_mfs' if var.endswith('frequency') else 'amp_mfs'}: unknown "
+                             f"term(s) {sorted(unknown)}")
+        for name, (kind, params) in table.items():
+            try:
+                fis.add_mf("input", var, name, kind, over.get(name, params))
+            except ValueError as exc:
+                raise ValueError(f"{var} {name}: {exc}") from None
+    for name, (kind, params) in LIKELIHOOD_MFS.items():
+        fis.add_mf("output", "vibration_likelihood", name, kind, params)
+    fis.add_rule(list(rules))
+    return fis
+
+
+#: The three signals of the seed: (amplitude at f0, f0, amplitude of the 0.02 Hz drift).
+SEED_CASES = {"0.2 Hz, amplitude 5": (5.0, 0.2, 2.0),
+              "0.4 Hz, amplitude 5": (5.0, 0.4, 2.0),
+              "0.4 Hz, amplitude 2": (2.0, 0.4, 1.0)}
+#: The likelihoods the seed quotes for them.
+SEED_QUOTED = {"0.2 Hz, amplitude 5": 0.84, "0.4 Hz, amplitude 5": 0.60, "0.4 Hz, amplitude 2": 0.30}
+
+
+def measured_torque(amplitude=5.0, frequency=0.2, drift=2.0, *, L: int = 600, fs: float = 1.0,
+                    noise_std: float = 1.0, seed: int = 0):
+    """The seed's signal ``A sin(2 pi f t) + drift sin(2 pi 0.02 t) + normrnd(0, 1)``.
+
+    Returns ``(t, torque)``; the noise comes from ``np.random.default_rng(seed)``.
+    """
+    L = check_int("L", L, low=4)
+    fs = check_scalar("fs", fs, low=0.0, low_open=True)
+    noise_std = check_scalar("noise_std", noise_std, low=0.0)
+    t = np.arange(L) / fs
+    rng = np.random.default_rng(seed)
+    x = (amplitude * np.sin(2 * np.pi * frequency * t) + drift * np.sin(2 * np.pi * 0.02 * t)
+         + noise_std * rng.standard_normal(L))
+    return t, x
+
+
+def amplitude_spectrum(x, fs: float = 1.0):
+    """Single-sided amplitude spectrum ``(f, P1)`` exactly as the seed's MATLAB code.
+
+    ``P2 = |fft(x)/L|``, ``P1 = P2(1:L/2+1)``, ``P1(2:end-1) *= 2``, ``f = fs (0:L/2)/L``
+    (``L`` even).  A sinusoid of amplitude ``A`` on an FFT bin gives ``P1 = A``.
+    """
+    x = as_vector("x", x)
+    L = x.size
+    if L % 2:
+        raise ValueError(f"x: the seed's spectrum assumes an even length, got {L}")
+    P2 = np.abs(np.fft.fft(x) / L)
+    P1 = P2[: L // 2 + 1].copy()
+    P1[1:-1] *= 2.0
+    f = fs * np.arange(L // 2 + 1) / L
+    return f, P1
+
+
+def dominant_oscillation(x, fs: float = 1.0) -> tuple[float, float]:
+    """``(maj_f, maj_P1)``: frequency and amplitude of the spectral peak (first one on ties)."""
+    f, P1 = amplitude_spectrum(x, fs)
+    k = int(np.argmax(P1))
+    return float(f[k]), float(P1[k])
+
+
+@dataclass(frozen=True)
+class ScratchResult:
+    """Intermediate values of the from-scratch program."""
+
+    frequency: float
+    amplitude: float
+    freq_fuzzy: np.ndarray       # [low, fine, high]
+    amp_fuzzy: np.ndarray        # [low, fine]
+    likelihood_fuzzy: np.ndarray  # [very unlikely, unlikely, likely, very likely]
+    x_likelihood: np.ndarray
+    mf: np.ndarray
+    likelihood: float
+
+
+def detect_vibration_scratch(x, fs: float = 1.0, *, method: str = "mom", fix_slip: bool = False,
+                             rule7: bool = False) -> ScratchResult:
+    """The seed's ``detect_vibration`` translated line by line.
+
+    Fuzzification looks the peak up on the grids ``0:0.01:0.5`` and ``0:0.01:10`` (nearest
+    sample); inference is max-min over the six hard-coded rules; the output set is the max
+    of the clipped likelihood sets on ``0:0.01:1``, defuzzified with ``method`` (the seed's
+    code says ``'mom'``).
+
+    ``fix_slip=True`` corrects the line ``y(1) = max(y(2), min(low, low))`` to ``y(1)``
+    (erratum 12-6); ``rule7=True`` adds the seventh rule ("amplitude fine -> likely") that
+    the FIS path has and the program lacks.
+    """
+    maj_f, maj_P1 = dominant_oscillation(x, fs)
+    x_freq = np.arange(51) * 0.01
+    mf_freq = [trapmf(x_freq, FREQ_MFS[k][1]) for k in ("low", "fine", "high")]
+    i = int(np.argmin(np.abs(maj_f - x_freq)))
+    F = np.array([m[i] for m in mf_freq])
+    x_amp = np.arange(1001) * 0.01
+    mf_amp = [gbellmf(x_amp, AMP_MFS[k][1]) for k in ("low", "fine")]
+    j = int(np.argmin(np.abs(maj_P1 - x_amp)))
+    A = np.array([m[j] for m in mf_amp])
+    y = np.zeros(4)
+    y[3] = max(y[3], min(F[1], A[1]))
+    y[2] = max(y[2], min(F[1], A[0]))
+    y[2] = max(y[2], min(F[2], A[1]))
+    y[2] = max(y[2], min(F[0], A[1]))
+    y[1] = max(y[1], min(F[2], A[0]))
+    y[0] = max(y[0] if fix_slip else y[1], min(F[0], A[0]))
+    if rule7:
+        y[2] = max(y[2], A[1])
+    x_lik = np.arange(101) * 0.01
+    outs = [gbellmf(x_lik, LIKELIHOOD_MFS[k][1]) for k in LIKELIHOOD_MFS]
+    mf = np.maximum(np.minimum(y[0], outs[0]),
+                    np.maximum(np.minimum(y[1], outs[1]),
+                               np.maximum(np.minimum(y[2], outs[2]), np.minimum(y[3], outs[3]))))
+    return ScratchResult(maj_f, maj_P1, F, A, y, x_lik, mf, defuzz(x_lik, mf, method))
+
+
+def clip_aggregate(levels, x=None):
+    """Aggregated likelihood set for a likelihood fuzzy variable ``[vu, u, l, vl]`` (max of clipped sets)."""
+    levels = as_vector("levels", levels, size=4)
+    if np.any(levels < 0) or np.any(levels > 1):
+        raise ValueError("levels: grades must lie in [0, 1]")
+    x = np.linspace(0.0, 1.0, 101) if x is None else as_vector("x", x)
+    outs = [gbellmf(x, p) for _, p in LIKELIHOOD_MFS.values()]
+    return x, np.max([np.minimum(w, o) for w, o in zip(levels, outs)], axis=0)
+
+
+# ----------------------------------------------------------------------------------------
+# Figures for 12.1 and 12.5.1
+# ----------------------------------------------------------------------------------------
+
+_MF_EXAMPLES = (("trimf", (2, 4, 6)), ("trapmf", (1, 3, 5, 8)), ("gaussmf", (1.0, 5.0)),
+                ("gbellmf", (2, 4, 6)), ("sigmf", (2, 4)), ("smf", (1, 8)), ("zmf", (1, 8)),
+                ("pimf", (1, 4, 5, 9)), ("gauss2mf", (1, 3, 2, 6)), ("dsigmf", (5, 2, 5, 7)))
+
+
+def mf_gallery_figure():
+    """Fig. 12.2: every MATLAB membership function of :mod:`helpers.fuzzy_sets` on ``[0, 10]``."""
+    x = np.linspace(0, 10, 501)
+    fig, axes = new_figure(2, 5, figsize=(13.0, 5.0), sharey=True)
+    for ax, (name, p) in zip(axes.ravel(), _MF_EXAMPLES):
+        ax.plot(x, MF_FUNCTIONS[name][0](x, p), lw=2)
+        ax.set_title(f"{name} {list(p)}", fontsize=10)
+        ax.set_ylim(-0.05, 1.08)
+        ax.grid(alpha=0.3)
+        ax.set_xlabel("x")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("membership $\\mu(x)$")
+    fig.suptitle("Fig. 12.2 - commonly used membership functions (MATLAB parameter order)")
+    return fig
+
+
+def _plot_terms(ax, x, var, title, xlabel, *, grid=True, legend=True):
+    for mf in var.mfs:
+        y = mf(x)
+        line, = ax.plot(x, y, lw=2, label=mf.name)
+        if not legend:   # direct label above the curve's peak (cheaper to draw than a legend)
+            k = int(np.argmax(y))
+            ax.text(float(np.clip(x[k], x[0] + 0.06 * (x[-1] - x[0]), x[-1] - 0.06 * (x[-1] - x[0]))),
+                    1.06, mf.name, color=line.get_color(), ha="center", va="bottom", fontsize=10)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("membership")
+    ax.set_title(title)
+    ax.set_ylim(-0.05, 1.08 if legend else 1.22)
+    if grid:
+        ax.grid(alpha=0.3)
+    if legend:
+        ax.legend(loc="center right")
+
+
+def vibration_mf_figure(fis: MamdaniFIS | None = None):
+    """Figs. 12.4-12.6: membership functions of frequency, amplitude and likelihood."""
+    fis = vibration_fis() if fis is None else fis
+    fig, axes = new_figure(1, 3, figsize=(13.0, 3.8))
+    specs = (("Fig. 12.4 frequency", "oscillation frequency (Hz)"),
+             ("Fig. 12.5 amplitude", "oscillation amplitude (torque units)"),
+             ("Fig. 12.6 vibration likelihood", "likelihood (-)"))
+    for ax, var, (title, xlabel) in zip(axes, fis.inputs + fis.outputs, specs):
+        _plot_terms(ax, np.linspace(*var.range, 1001), var, title, xlabel)
+    # four overlapping output sets: legend above the curves
+    axes[2].set_ylim(-0.05, 1.45)
+    axes[2].set_yticks([0, 0.25, 0.5, 0.75, 1.0])
+    axes[2].legend(loc="upper center", ncol=2)
+    return fig
+
+
+def signal_figure(t, x, f, P1, peak):
+    """Figs. 12.7 and 12.8: the measured torque and its single-sided amplitude spectrum."""
+    fig, (a1, a2) = new_figure(1, 2, figsize=(12.0, 3.8))
+    a1.plot(t, x, "b-", lw=0.8)
+    a1.set_xlabel("time (s)")
+    a1.set_ylabel("torque")
+    a1.set_title("Fig. 12.7 measured torque")
+    a1.grid(alpha=0.3)
+    a2.plot(f, P1, lw=1.2)
+    a2.plot([peak[0]], [peak[1]], "ro", label=f"peak: {peak[0]:.3f} Hz, |P1| = {peak[1]:.2f}")
+    a2.set_xlabel("frequency $f$ (Hz)")
+    a2.set_ylabel("$|P_1(f)|$")
+    a2.set_title("Fig. 12.8 single-sided amplitude spectrum")
+    a2.legend(loc="upper right")
+    a2.grid(alpha=0.3)
+    return fig
+
+
+def surface_figure(surfaces: dict, *, point=None):
+    """Figs. 12.9 / 12.10: likelihood surfaces as filled contour maps (one panel per entry)."""
+    n = len(surfaces)
+    fig, axes = new_figure(1, n, figsize=(5.6 * n, 4.3))
+    axes = np.atleast_1d(axes)
+    levels = np.linspace(0, 1, 21)
+    cs = None
+    for ax, (title, (F, A, Z)) in zip(axes, surfaces.items()):
+        cs = ax.contourf(F, A, Z, levels=levels, cmap="viridis")
+        ax.set_xlabel("oscillation frequency (Hz)")
+        ax.set_ylabel("oscillation amplitude")
+        ax.set_title(title)
+        if point is not None:
+            ax.plot([point[0]], [point[1]], "r*", ms=14, mec="w")
+    fig.colorbar(cs, ax=list(axes), label="vibration likelihood")
+    return fig
+
+
+def scratch_surface(n_freq: int = 51, n_amp: int = 51, **kw):
+    """Fig. 12.9: the from-scratch program's likelihood on a (frequency, amplitude) grid.
+
+    The peak detection is bypassed: each grid point is fed to the program's fuzzification
+    (nearest sample of its 0.01 grids) as if it were the spectral peak.
+    """
+    fr = np.linspace(*FREQ_RANGE, n_freq)
+    am = np.linspace(*AMP_RANGE, n_amp)
+    F, A = np.meshgrid(fr, am)
+    Z = np.empty_like(F)
+    for idx in np.ndindex(F.shape):
+        Z[idx] = _scratch_point(F[idx], A[idx], **kw)
+    return F, A, Z
+
+
+def _scratch_point(freq, amp, *, method="mom", fix_slip=False, rule7=False):
+    # Feed a (frequency, amplitude) pair through the program's fuzzification and inference.
+    x_freq = np.arange(51) * 0.01
+    x_amp = np.arange(1001) * 0.01
+    i = int(np.argmin(np.abs(freq - x_freq)))
+    j = int(np.argmin(np.abs(amp - x_amp)))
+    F = np.array([trapmf(x_freq[i:i + 1], FREQ_MFS[k][1])[0] for k in ("low", "fine", "high")])
+    A = np.array([gbellmf(x_amp[j:j + 1], AMP_MFS[k][1])[0] for k in ("low", "fine")])
+    y = np.zeros(4)
+    y[3] = min(F[1], A[1])
+    y[2] = max(min(F[1], A[0]), min(F[2], A[1]), min(F[0], A[1]))
+    y[1] = min(F[2], A[0])
+    y[0] = max(0.0 if fix_slip else y[1], min(F[0], A[0]))
+    if rule7:
+        y[2] = max(y[2], A[1])
+    x, mf = clip_aggregate(y)
+    if mf.sum() == 0:
+        return 0.5
+    return defuzz(x, mf, method)
+
+
+def output_set_figure(y, agg, value, method, ax=None, fig=None, *, decorate=True):
+    """The aggregated output set with the defuzzified value marked (red line)."""
+    if ax is None:
+        fig, ax = new_figure(figsize=(6.0, 3.6))
+    ax.fill_between(y, agg, alpha=0.4, label="aggregated set")
+    ax.plot(y, agg, lw=1.5)
+    ax.axvline(value, color="r", lw=2, label=f"{method} = {value:.3f}")
+    ax.set_xlabel("vibration likelihood (-)")
+    ax.set_ylabel("membership")
+    ax.set_ylim(0, 1.05)
+    ax.set_title(f"aggregated output set; red line: {method} = {value:.3f}")
+    if decorate:
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper left")
+    return fig
+
+
+# ----------------------------------------------------------------------------------------
+# Membership-function widget
+# ----------------------------------------------------------------------------------------
+
+#: Slider name -> (term, index in the parameter vector); the fixed corners are kept.
+_FREQ_SLIDERS = {"low_c": ("low", 2), "low_d": ("low", 3),
+                 "fine_a": ("fine", 0), "fine_b": ("fine", 1), "fine_c": ("fine", 2),
+                 "fine_d": ("fine", 3), "high_a": ("high", 0), "high_b": ("high", 1)}
+_AMP_SLIDERS = {"amp_low_a": ("low", 0), "amp_low_b": ("low", 1), "amp_low_c": ("low", 2),
+                "amp_fine_a": ("fine", 0), "amp_fine_b": ("fine", 1), "amp_fine_c": ("fine", 2)}
+WIDGET_GRID = 31
+
+
+def _widget_params(kw):
+    freq = {k: list(v[1]) for k, v in FREQ_MFS.items()}
+    amp = {k: list(v[1]) for k, v in AMP_MFS.items()}
+    for name, (term, i) in _FREQ_SLIDERS.items():
+        freq[term][i] = float(kw[name])
+    for name, (term, i) in _AMP_SLIDERS.items():
+        amp[term][i] = float(kw[name])
+    return freq, amp
+
+
+def _defaults():
+    d = {}
+    for name, (term, i) in _FREQ_SLIDERS.items():
+        d[name] = FREQ_MFS[term][1][i]
+    for name, (term, i) in _AMP_SLIDERS.items():
+        d[name] = AMP_MFS[term][1][i]
+    return d
+
+
+def _message_figure(text):
+    fig, ax = new_figure(figsize=(8.0, 2.0))
+    ax.axis("off")
+    ax.text(0.5, 0.5, text, ha="center", va="center", fontsize=12, color="darkred", wrap=True)
+    return fig
+
+
+def _fixed_layout_figure(nrows, ncols, *, figsize):
+    """Like :func:`helpers.plotting.new_figure` (same style, no pyplot) but with fixed margins.
+
+    Constrained layout costs about 0.3 s per redraw of the 4-panel widget figure on a
+    2-core machine, which alone would break the 150 ms redraw budget.
+    """
+    import matplotlib as mpl
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
+
+    from .plotting import STYLE
+
+    with mpl.rc_context(STYLE):
+        fig = Figure(figsize=figsize, dpi=80)
+        axes = fig.subplots(nrows, ncols, gridspec_kw=dict(left=0.06, right=0.94, bottom=0.08,
+                                                           top=0.95, hspace=0.38, wspace=0.22))
+    for ax in np.ravel(axes):
+        ax.xaxis.set_major_locator(MaxNLocator(5))
+        ax.yaxis.set_major_locator(MaxNLocator(5))
+    return fig, axes
+
+
+def vibration_view(method: str = "centroid", frequency: float = 0.2, amplitude: float = 5.0,
+                   **params) -> ViewResult:
+    """Pure view of the widget: membership functions, aggregated output, likelihood surface.
+
+    ``params`` are the slider values named in ``_FREQ_SLIDERS`` / ``_AMP_SLIDERS`` (defaults:
+    the seed's).  An invalid ordering is refused: the readout starts with ``refused:`` and
+    names the violated condition, and the figure shows the message.
+    """
+    kw = _defaults()
+    unknown = set(params) - set(kw)
+    if unknown:
+        raise ValueError(f"params: unknown widget parameter(s) {sorted(unknown)}")
+    kw.update(params)
+    freq, amp = _widget_params(kw)
+    try:
+        fis = vibration_fis(freq, amp, defuzz_method=method)
+    except ValueError as exc:
+        msg = f"refused: {exc}"
+        return ViewResult(msg, _message_figure(msg), None)
+    point = (float(frequency), float(amplitude))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        value = fis.evalfis(point)
+        y, agg = fis.aggregate(point)
+        F, A, Z = gensurf(fis, WIDGET_GRID)
+    fired = not any("No rules fired" in str(w.message) for w in caught)
+    fig, axes = _fixed_layout_figure(2, 2, figsize=(12.0, 7.5))
+    # no grids and one legend less: each costs ~20-40 ms per redraw (budget 150 ms)
+    _plot_terms(axes[0, 0], np.linspace(*FREQ_RANGE, 501), fis.inputs[0], "frequency sets (trapmf)",
+                "oscillation frequency (Hz)", grid=False, legend=False)
+    axes[0, 0].axvline(point[0], color="k", ls="--", lw=1)
+    _plot_terms(axes[0, 1], np.linspace(*AMP_RANGE, 501), fis.inputs[1], "amplitude sets (gbellmf)",
+                "oscillation amplitude", grid=False, legend=False)
+    axes[0, 1].axvline(point[1], color="k", ls="--", lw=1)
+    output_set_figure(y, agg, value, method, ax=axes[1, 0], decorate=False)
+    cs = axes[1, 1].contourf(F, A, Z, levels=np.linspace(0, 1, 11), cmap="viridis")
+    axes[1, 1].plot([point[0]], [point[1]], "r*", ms=14, mec="w")
+    axes[1, 1].set_xlabel("oscillation frequency (Hz)")
+    axes[1, 1].set_ylabel("oscillation amplitude")
+    axes[1, 1].set_title(f"likelihood surface ({method}, {WIDGET_GRID}x{WIDGET_GRID})")
+    fig.colorbar(cs, ax=axes[1, 1], label="likelihood", fraction=0.05, pad=0.02, ticks=[0, 0.5, 1])
+    for ax in (axes[0, 0], axes[0, 1], axes[1, 0]):
+        ax.set_yticks([0, 0.5, 1])
+    grades = [f"{v:.2f}" for v in fis.inputs[0].fuzzify(np.array(point[0]))] + \
+        [f"{v:.2f}" for v in fis.inputs[1].fuzzify(np.array(point[1]))]
+    readout = (f"f={point[0]:.3f} Hz, A={point[1]:.2f}, {method}: likelihood = {value:.3f} "
+               f"(freq [low fine high] = [{' '.join(grades[:3])}], amp [low fine] = "
+               f"[{' '.join(grades[3:])}]){'' if fired else '; no rule fired -> mid-range'}")
+    return ViewResult(readout, fig, {"likelihood": value, "surface": (F, A, Z), "fis": fis})
+
+
+def vibration_widget():
+    """Sliders for the frequency trapezoid corners, the amplitude bells, the method and the point."""
+    import ipywidgets
+
+    d = _defaults()
+    controls = {"method": ipywidgets.Dropdown(options=list(DEFUZZ_METHODS), value="centroid",
+                                              description="defuzz method"),
+                "frequency": float_slider("frequency (Hz)", 0.0, 0.5, 0.2, 0.005),
+                "amplitude": float_slider("amplitude", 0.0, 10.0, 5.0, 0.05)}
+    for name in _FREQ_SLIDERS:
+        controls[name] = float_slider(f"freq {name}", 0.0, 0.5, d[name], 0.005)
+    for name, (term, i) in _AMP_SLIDERS.items():
+        if i == 2:
+            controls[name] = float_slider(f"amp {term} c", -5.0, 15.0, d[name], 0.1)
+        else:
+            controls[name] = float_slider(f"amp {term} {'ab'[i]}", 0.1, 20.0, d[name], 0.1)
+    return interactive_view(vibration_view, **controls)
+
+
+# ----------------------------------------------------------------------------------------
+# 12.2.3-12.2.4 A fuzzy PD controller on a second-order plant
+# ----------------------------------------------------------------------------------------
+
+PD_TERMS_IN = {"N": ("trimf", (-2.0, -1.0, 0.0)), "Z": ("trimf", (-1.0, 0.0, 1.0)),
+               "P": ("trimf", (0.0, 1.0, 2.0))}
+PD_TERMS_OUT = {"NB": ("trimf", (-1.5, -1.0, -0.5)), "NS": ("trimf", (-1.0, -0.5, 0.0)),
+                "Z": ("trimf", (-0.5, 0.0, 0.5)), "PS": ("trimf", (0.0, 0.5, 1.0)),
+                "PB": ("trimf", (0.5, 1.0, 1.5))}
+#: The diagonal rule table of a PD controller: rows e = N, Z, P; columns de = N, Z, P.
+PD_TABLE = (("NB", "NS", "Z"), ("NS", "Z", "PS"), ("Z", "PS", "PB"))
+
+
+def fuzzy_pd_fis(num_points: int = 101) -> MamdaniFIS:
+    """A 3 x 3-rule Mamdani PD on normalized error ``e`` and error rate ``de`` (both in [-1, 1])."""
+    fis = MamdaniFIS("fuzzy_pd", num_points=num_points)
+    fis.add_input("e", (-1.0, 1.0)).add_input("de", (-1.0, 1.0)).add_output("u", (-1.0, 1.0))
+    for var in ("e", "de"):
+        for name, (kind, p) in PD_TERMS_IN.items():
+            fis.add_mf("input", var, name, kind, p)
+    for name, (kind, p) in PD_TERMS_OUT.items():
+        fis.add_mf("output", "u", name, kind, p)
+    for i, e in enumerate(("N", "Z", "P")):
+        for j, de in enumerate(("N", "Z", "P")):
+            fis.add_rule(f"if e is {e} and de is {de} then u is {PD_TABLE[i][j]}")
+    return fis
+
+
+@dataclass(frozen=True)
+class Plant:
+    """Second-order plant ``y'' + a1 y' + a0 y = b u`` (default: DC motor position, 1/(s(s+1)))."""
+
+    a1: float = 1.0
+    a0: float = 0.0
+    b: float = 1.0
+
+    def discretize(self, dt: float):
+        """Exact zero-order-hold discretization ``x+ = Ad x + Bd u`` with ``x = [y, y']``."""
+        A = np.array([[0.0, 1.0], [-self.a0, -self.a1]])
+        B = np.array([[0.0], [self.b]])
+        M = scipy.linalg.expm(np.block([[A, B], [np.zeros((1, 3))]]) * dt)
+        return M[:2, :2], M[:2, 2]
+
+
+def simulate_loop(controller, plant: Plant = Plant(), *, r: float = 1.0, T: float = 10.0,
+                  dt: float = 0.01, u_max: float = 1.0):
+    """Closed loop with a sampled controller ``u = controller(e, de)`` (``de = -y'``, no kick).
+
+    The actuator saturates at ``|u| <= u_max``.  Returns ``(t, y, u)``.
+    """
+    dt = check_scalar("dt", dt, low=0.0, low_open=True)
+    n = int(round(check_scalar("T", T, low=0.0, low_open=True) / dt))
+    Ad, Bd = plant.discretize(dt)
+    x = np.zeros(2)
+    t = np.arange(n + 1) * dt
+    y, u = np.empty(n + 1), np.empty(n + 1)
+    for k in range(n + 1):
+        y[k] = x[0]
+        e, de = r - x[0], -x[1]
+        u[k] = float(np.clip(controller(e, de), -u_max, u_max))
+        x = Ad @ x + Bd * u[k]
+    return t, y, u
+
+
+def step_metrics(t, y, r: float = 1.0, *, band: float = 0.02) -> dict[str, float]:
+    """Rise time (10-90 %), overshoot (%), settling time (``band``), IAE and final error."""
+    t, y = as_vector("t", t), as_vector("y", y, size=len(t))
+    e = r - y
+
+    def first(level):
+        idx = np.nonzero(y >= level * r)[0]
+        return float(t[idx[0]]) if idx.size else float("nan")
+
+    outside = np.nonzero(np.abs(e) > band * abs(r))[0]
+    settle = float(t[outside[-1] + 1]) if outside.size and outside[-1] + 1 < t.size else \
+        (0.0 if not outside.size else float("nan"))
+    dt = t[1] - t[0]
+    return {"rise_time": first(0.9) - first(0.1),
+            "overshoot_pct": float(max(0.0, (y.max() - r) / r * 100.0)),
+            "settling_time": settle,
+            "IAE": float(np.sum(np.abs(e)) * dt),
+            "final_error": float(e[-1])}
+
+
+def fuzzy_pd_controller(fis: MamdaniFIS, Ke: float, Kd: float, Ku: float):
+    """``u = Ku * FIS(clip(Ke e), clip(Kd de))``: scaled inputs saturate at the range edges."""
+
+    def controller(e, de):
+        z = np.clip([Ke * e, Kd * de], -1.0, 1.0)
+        return Ku * fis.evalfis(z)
+
+    return controller
+
+
+def fuzzy_pd_linearization(fis: MamdaniFIS, Ke: float, Kd: float, Ku: float) -> tuple[float, float]:
+    """Equivalent linear PD gains ``(Kp, Kd_lin)``: the FIS slope at the origin times the scalings."""
+    g = numdiff.gradient(lambda z: fis.evalfis(z), np.zeros(2), h=1e-3)
+    return Ku * Ke * float(g[0]), Ku * Kd * float(g[1])
+
+
+def pd_comparison_figure(results: dict):
+    """Step responses and control signals of the compared controllers."""
+    fig, (a1, a2) = new_figure(1, 2, figsize=(12.0, 4.0))
+    for name, (t, y, u) in results.items():
+        a1.plot(t, y, lw=2, label=name)
+        a2.plot(t, u, lw=2, label=name)
+    a1.axhline(1.0, color="k", ls=":", lw=1)
+    a1.set_xlabel("time (s)")
+    a1.set_ylabel("position y (rad)")
+    a1.set_title("step response, plant 1/(s(s+1))")
+    a2.set_xlabel("time (s)")
+    a2.set_ylabel("control u (V), saturated at 1")
+    a2.set_title("control signal")
+    for ax in (a1, a2):
+        ax.grid(alpha=0.3)
+        ax.legend()
+    return fig
+
+
+# ----------------------------------------------------------------------------------------
+# 12.3 Takagi-Sugeno modelling and 12.4 auto-tuning
+# ----------------------------------------------------------------------------------------
+
+
+def ts_weights(x, centers, sigmas) -> np.ndarray:
+    """Normalized Gaussian rule weights ``w_i(x) / sum_j w_j(x)``: shape ``(N, M)``."""
+    x = as_vector("x", x)
+    c = as_vector("centers", centers)
+    s = as_vector("sigmas", sigmas, size=c.size)
+    if np.any(s <= 0):
+        raise ValueError("sigmas: must be > 0")
+    # log-domain normalization keeps far-away points finite (no 0/0)
+    logw = -((x[:, None] - c[None, :]) ** 2) / (2 * s[None, :] ** 2)
+    logw -= logw.max(axis=1, keepdims=True)
+    w = np.exp(logw)
+    return w / w.sum(axis=1, keepdims=True)
+
+
+def ts_regressors(x, centers, sigmas) -> np.ndarray:
+    """Regressor matrix ``[wbar_i x, wbar_i]`` (``N x 2M``) for consequents ``y_i = p_i x + q_i``."""
+    x = as_vector("x", x)
+    W = ts_weights(x, centers, sigmas)
+    return np.hstack([W * x[:, None], W])
+
+
+def ts_fit(x, y, centers, sigmas) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares consequents ``(p, q)`` of a first-order TS model with fixed premises."""
+    Phi = ts_regressors(x, centers, sigmas)
+    y = as_vector("y", y, size=Phi.shape[0])
+    theta, *_ = np.linalg.lstsq(Phi, y, rcond=None)
+    M = len(np.atleast_1d(centers))
+    return theta[:M], theta[M:]
+
+
+def ts_predict(x, centers, sigmas, p, q) -> np.ndarray:
+    """TS model output ``sum_i wbar_i(x) (p_i x + q_i)``."""
+    Phi = ts_regressors(x, centers, sigmas)
+    return Phi @ np.concatenate([as_vector("p", p), as_vector("q", q)])
+
+
+def target_function(x):
+    """The nonlinear function identified in 12.3/12.4: ``sin(x) + 0.3 x``."""
+    x = np.asarray(x, dtype=float)
+    return np.sin(x) + 0.3 * x
+
+
+def ts_data(n: int = 200, noise_std: float = 0.05, seed: int = 0, span: float = 3.0):
+    """Seeded samples ``x ~ U(-span, span)``, ``y = target + N(0, noise_std^2)``."""
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(-span, span, n)
+    return x, target_function(x) + rng.normal(0.0, noise_std, n)
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    centers: np.ndarray
+    sigmas: np.ndarray
+    p: np.ndarray
+    q: np.ndarray
+    history: np.ndarray   # training RMSE per iteration (index 0 = initial)
+
+
+def _premise_split(theta):
+    M = theta.size // 2
+    return theta[:M], np.exp(theta[M:])
+
+
+def ts_rmse(theta, x, y) -> float:
+    """Training RMSE of premises ``theta = [centers, log sigmas]`` with LS consequents."""
+    c, s = _premise_split(theta)
+    p, q = ts_fit(x, y, c, s)
+    return float(np.sqrt(np.mean((ts_predict(x, c, s, p, q) - y) ** 2)))
+
+
+def ts_autotune(x, y, centers0, sigmas0, *, iters: int = 40, step0: float = 1.0) -> TuneResult:
+    """ANFIS-style hybrid learning: LS consequents, gradient descent on the premises.
+
+    Each iteration re-solves the consequents by least squares (the forward pass of ANFIS's
+    hybrid rule) and takes a gradient step on ``theta = [centers, log sigmas]`` (log keeps the
+    widths positive); the gradient is a central difference (:func:`helpers.numdiff.gradient`)
+    and the step is found by Armijo backtracking, so the training RMSE never increases.
+    """
+    x = as_vector("x", x)
+    y = as_vector("y", y, size=x.size)
+    iters = check_int("iters", iters, low=0)
+    theta = np.concatenate([as_vector("centers0", centers0), np.log(as_vector("sigmas0", sigmas0))])
+    f = lambda th: ts_rmse(th, x, y)  # noqa: E731
+    hist = [f(theta)]
+    step = step0
+    for _ in range(iters):
+        g = numdiff.gradient(f, theta, h=1e-6)
+        gg = float(g @ g)
+        if gg < 1e-20:
+            hist.append(hist[-1])
+            continue
+        step = min(step * 2.0, 10.0)
+        while step > 1e-10:
+            cand = theta - step * g
+            fc = f(cand)
+            if fc <= hist[-1] - 1e-4 * step * gg:
+                break
+            step *= 0.5
+        else:
+            hist.append(hist[-1])
+            continue
+        theta = cand
+        hist.append(fc)
+    c, s = _premise_split(theta)
+    p, q = ts_fit(x, y, c, s)
+    return TuneResult(c, s, p, q, np.array(hist))
