@@ -1,6 +1,8 @@
 # Two commands on a fresh machine with Python 3.11+ and make:
 #   make lab    create .venv, install environment.txt, start JupyterLab on notebooks/
 #   make test   create/update .venv, add the test oracles, run unit tests + every notebook (nbval)
+#               + the browser (UI) tests when /usr/bin/chromium is there (else one line says how)
+#   make demo NB=<notebook>   one notebook as a code-hidden Voila dashboard (classroom mode)
 # Both are idempotent: installs are keyed on the content of the requirement files.
 
 PYTHON  ?= python3
@@ -9,7 +11,7 @@ BIN     := $(VENV)/bin
 VPY     := $(BIN)/python
 # Stamp names carry a hash of the files they depend on, so an edit re-installs and nothing else does.
 RUN_KEY  := $(shell cat environment.txt pyproject.toml | sha256sum | cut -c1-16)
-TEST_KEY := $(shell cat environment.txt pyproject.toml tests/reference-requirements.txt | sha256sum | cut -c1-16)
+TEST_KEY := $(shell cat environment.txt pyproject.toml tests/reference-requirements.txt tests/ui-requirements.txt | sha256sum | cut -c1-16)
 RUN_STAMP  := $(VENV)/.stamp-runtime-$(RUN_KEY)
 TEST_STAMP := $(VENV)/.stamp-test-$(TEST_KEY)
 PYTEST_ARGS ?=
@@ -17,17 +19,23 @@ PYTEST_ARGS ?=
 NBVAL := --nbval-lax --nbval-current-env --nbval-sanitize-with tests/nbval_sanitize.cfg --nbval-cell-timeout=300
 SEEDMAP_JSON := $(VENV)/seedmap-results.json
 LAB_PORT ?= 8888
+# Classroom mode (make demo): Voila flags, the same as DEMO_ARGS in tests/ui/conftest.py.
+DEMO_PORT  ?= 8866
+DEMO_FLAGS := --Voila.ip=127.0.0.1 --theme=light --strip_sources=True --show_tracebacks=True
+DEMO_NB     = $(if $(wildcard $(NB)),$(NB),notebooks/$(basename $(notdir $(NB))).ipynb)
 # JupyterLab refuses to run as root without --allow-root (containers, CI machines).
 ROOT_FLAG := $(if $(filter 0,$(shell id -u)),--allow-root,)
 
 export MPLBACKEND := Agg
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: lab test unit nbtest notebooks seedmap venv clean help
+.PHONY: lab test unit ui demo nbtest notebooks seedmap venv clean help
 
 help:
 	@echo "make lab        start JupyterLab on notebooks/ (creates .venv on first use)"
-	@echo "make test       unit tests + all notebooks under nbval + seed-equation summary"
+	@echo "make test       unit tests + all notebooks under nbval + browser tests + seed-equation summary"
+	@echo "make ui         only the browser tests: every notebook and widget in JupyterLab + the Voila demo"
+	@echo "make demo NB=A_matrix_algebra   serve one notebook as a code-hidden dashboard (Voila)"
 	@echo "make notebooks  re-execute every notebook in place (deterministic, normalized)"
 	@echo "make seedmap    which seed equations are checked by a passing test"
 	@echo "make clean      remove .venv and caches"
@@ -43,7 +51,7 @@ $(RUN_STAMP): $(VENV)/pyvenv.cfg
 	touch $@
 
 $(TEST_STAMP): $(RUN_STAMP)
-	$(VPY) -m pip install --quiet -r tests/reference-requirements.txt
+	$(VPY) -m pip install --quiet -r tests/reference-requirements.txt -r tests/ui-requirements.txt
 	rm -f $(VENV)/.stamp-test-*
 	touch $@
 
@@ -60,7 +68,19 @@ test: $(TEST_STAMP)
 	@$(VPY) -m helpers.seedmap --results $(SEEDMAP_JSON)
 
 unit: $(TEST_STAMP)
-	$(VPY) -m pytest $(PYTEST_ARGS) tests
+	$(VPY) -m pytest -m "not ui" $(PYTEST_ARGS) tests
+
+# Browser tests (tests/ui): Playwright driving Debian's chromium; skipped, with one line saying
+# how to enable them, when /usr/bin/chromium (or UI_CHROMIUM=path) is missing.
+ui: $(TEST_STAMP)
+	$(VPY) -m pytest -rs $(PYTEST_ARGS) tests/ui
+
+# Classroom mode: one notebook, code hidden, on http://127.0.0.1:$(DEMO_PORT)/ (Ctrl-C stops it).
+demo:
+	@test -n "$(NB)" || { echo "usage: make demo NB=<notebook>, e.g. NB=A_matrix_algebra or NB=notebooks/A_matrix_algebra.ipynb"; exit 2; }
+	@test -f "$(DEMO_NB)" || { echo "make demo: no notebook $(DEMO_NB)"; exit 2; }
+	@$(MAKE) --no-print-directory venv
+	$(BIN)/voila $(DEMO_FLAGS) --port=$(DEMO_PORT) $(DEMO_ARGS) $(DEMO_NB)
 
 nbtest: $(RUN_STAMP)
 	$(VPY) -m pytest $(NBVAL) $(PYTEST_ARGS) notebooks
@@ -74,4 +94,4 @@ seedmap: $(TEST_STAMP)
 	@$(VPY) -m helpers.seedmap --results $(SEEDMAP_JSON) --missing
 
 clean:
-	rm -rf $(VENV) .pytest_cache */__pycache__ *.egg-info
+	rm -rf $(VENV) .pytest_cache */__pycache__ *.egg-info artifacts
