@@ -68,17 +68,30 @@ def normalize(nb):
     return nb
 
 
-def execute(path: Path, timeout: int = 600) -> None:
-    """Run every cell of ``path`` with the current environment's kernel, then normalize."""
-    from nbclient import NotebookClient
+def execute(path: Path, timeout: int = 180, attempts: int = 3) -> None:
+    """Run every cell of ``path`` with the current environment's kernel, then normalize.
 
-    nb = nbformat.read(path, as_version=4)
+    nbclient occasionally stops hearing a widget cell's reply although the kernel is idle
+    (jupyter/nbclient#312, seen here with ipykernel 7.4 about once in 5-30 runs); such a run
+    ends with a cell timeout, and the whole notebook is executed again, up to ``attempts`` times.
+    """
+    from nbclient import NotebookClient
+    from nbclient.exceptions import CellTimeoutError, DeadKernelError
+
     env = {"MPLBACKEND": "module://matplotlib_inline.backend_inline", "PYTHONHASHSEED": "0"}
     old = {k: os.environ.get(k) for k in env}
     os.environ.update(env)
     try:
-        NotebookClient(nb, timeout=timeout, kernel_name="python3",
-                       resources={"metadata": {"path": str(path.parent)}}).execute()
+        for attempt in range(1, attempts + 1):
+            nb = nbformat.read(path, as_version=4)
+            try:
+                NotebookClient(nb, timeout=timeout, kernel_name="python3",
+                               resources={"metadata": {"path": str(path.parent)}}).execute()
+                break
+            except (CellTimeoutError, DeadKernelError) as exc:
+                if attempt == attempts:
+                    raise
+                print(f"  {path.name}: {type(exc).__name__} on attempt {attempt}; executing again", flush=True)
     finally:
         for k, v in old.items():
             if v is None:
