@@ -62,10 +62,19 @@ lab: $(RUN_STAMP)
 
 # The README's test command.  Unit tests and notebooks run in one pytest session;
 # the seed-map line is printed last, from the tests that passed in this run.
+# The browser suite (tests/ui) mostly waits on the browser and its kernels, so it runs beside the
+# rest; its log is printed when both are done. The exit status is non-zero if either failed.
+UI_LOG := $(VENV)/ui-tests.log
 test: $(TEST_STAMP)
-	rm -f $(SEEDMAP_JSON)
-	$(VPY) -m pytest $(NBVAL) --seedmap-json=$(SEEDMAP_JSON) $(PYTEST_ARGS) tests notebooks
-	@$(VPY) -m helpers.seedmap --results $(SEEDMAP_JSON)
+	@rm -f $(SEEDMAP_JSON) $(UI_LOG)
+	@echo "browser tests (tests/ui) run in the background; their log follows the main run"
+	@$(VPY) -m pytest -rs -p no:cacheprovider $(PYTEST_ARGS) tests/ui > $(UI_LOG) 2>&1 & ui=$$!; \
+	$(VPY) -m pytest $(NBVAL) --ignore=tests/ui --seedmap-json=$(SEEDMAP_JSON) $(PYTEST_ARGS) tests notebooks; main=$$?; \
+	wait $$ui; uirc=$$?; \
+	echo "============================== browser tests (tests/ui) =============================="; \
+	cat $(UI_LOG); \
+	$(VPY) -m helpers.seedmap --results $(SEEDMAP_JSON); \
+	test $$main -eq 0 && test $$uirc -eq 0
 
 unit: $(TEST_STAMP)
 	$(VPY) -m pytest -m "not ui" $(PYTEST_ARGS) tests
