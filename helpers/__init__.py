@@ -9,6 +9,8 @@ optimization
 lqr
     5.2-5.8 and 6.1: discrete/continuous LQR, margins, tracking, LQG, H2/H-infinity,
     dynamic programming.
+mpc
+    6.1.1: the MPC constraint forms (6.1)-(6.3) (input, state and rate limits).
 identification
     7.2: LS/WLS, recursive LS with forgetting, projection/SA/LMS, FIR/ARX/ARMAX, excitation.
 adaptive
