@@ -253,6 +253,20 @@ def rls_init_batch(Phi, y, lam: float = 1.0):
     return P @ (Phi.T @ (w * y)), (P + P.T) / 2
 
 
+def _rls_step(theta, P, phi, eps, lam, gain_phi=None):
+    """One RLS update with forgetting, (7.17)-(7.19)/(7.20), in the inversion-lemma form.
+
+    ``eps`` is the a-priori prediction error; ``gain_phi`` (default ``phi``) is the regressor
+    used in the gain and covariance update (the filtered one in :func:`recursive_ml`).
+    Returns the new ``theta`` and the symmetrized ``P``.
+    """
+    g = phi if gain_phi is None else gain_phi
+    Pg = P @ g
+    K = Pg / (lam + g @ Pg)
+    P = (P - np.outer(K, Pg)) / lam
+    return theta + K * eps, 0.5 * (P + P.T)
+
+
 def rls(Phi, y, *, lam: float = 1.0, theta0=None, P0=None, p0: float = 1e4,
         trace_P: float | None = None, store_P: bool = True) -> RLSResult:
     """Recursive least squares with exponential forgetting, (7.18)/(7.19)/(7.20).
@@ -316,13 +330,8 @@ def rls(Phi, y, *, lam: float = 1.0, theta0=None, P0=None, p0: float = 1e4,
     with np.errstate(over="ignore", invalid="ignore"):  # overflow is detected and reported below
         for k in range(N):
             phi = Phi[k]
-            Pphi = P @ phi
-            den = lam + phi @ Pphi
             eps = y[k] - phi @ theta
-            K = Pphi / den
-            theta = theta + K * eps
-            P = (P - np.outer(K, Pphi)) / lam
-            P = 0.5 * (P + P.T)
+            theta, P = _rls_step(theta, P, phi, eps, lam)
             if trace_P is not None:
                 tr = np.trace(P)
                 if tr > trace_P:
@@ -704,13 +713,8 @@ def extended_ls(y, u, na: int, nb: int, nc: int, *, lam: float = 1.0, p0: float 
     out = np.empty((N, n))
     for k in range(N):
         psi = np.concatenate([-_past(y, k, na), _past(u, k, nb), _past(e, k, nc)])
-        Ppsi = P @ psi
-        den = lam + psi @ Ppsi
         eps = y[k] - psi @ theta
-        K = Ppsi / den
-        theta = theta + K * eps
-        P = (P - np.outer(K, Ppsi)) / lam
-        P = 0.5 * (P + P.T)
+        theta, P = _rls_step(theta, P, psi, eps, lam)
         e[k] = eps if residual == "prior" else y[k] - psi @ theta
         out[k] = theta
     return ELSResult(out, e, na, nb, nc)
@@ -752,13 +756,8 @@ def recursive_ml(y, u, na: int, nb: int, nc: int, *, lam: float = 1.0, p0: float
             psi_f = psi - c_hat @ filt_hist[:nc]
         else:
             psi_f = psi.copy()
-        Ppsi = P @ psi_f
-        den = lam + psi_f @ Ppsi
         eps = y[k] - psi @ theta
-        K = Ppsi / den
-        theta = theta + K * eps
-        P = (P - np.outer(K, Ppsi)) / lam
-        P = 0.5 * (P + P.T)
+        theta, P = _rls_step(theta, P, psi, eps, lam, gain_phi=psi_f)
         e[k] = y[k] - psi @ theta
         if nc:
             filt_hist = np.vstack([psi_f, filt_hist[:-1]])

@@ -40,7 +40,7 @@ import scipy.linalg
 import scipy.stats
 
 from .plotting import new_figure
-from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar
+from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar, cholesky
 from .widgets import ViewResult, interactive_view, int_slider, log_slider
 
 FORMS = ("joseph", "gain", "information")
@@ -59,16 +59,9 @@ def _covariance(name, value, size=None, *, strict=True):
 
 
 def _chol(name, M):
-    """Lower Cholesky factor of ``M`` with a message saying which matrix failed and why."""
-    try:
-        return np.linalg.cholesky(M)
-    except np.linalg.LinAlgError:
-        eig = np.linalg.eigvalsh((M + M.T) / 2)
-        raise ValueError(
-            f"{name}: Cholesky factorization failed, the matrix is not positive definite "
-            f"(smallest eigenvalue {eig[0]:.3g}); check that it is a valid covariance "
-            f"(symmetric, positive definite), e.g. use the Joseph-form update or add a small "
-            f"multiple of the identity") from None
+    """Lower Cholesky factor with a message naming the matrix (:func:`helpers.validation.cholesky`)."""
+    return cholesky(name, M,
+                    hint='check that it is a valid covariance (symmetric, positive definite), e.g. use the Joseph-form update or add a small multiple of the identity')
 
 
 # ----------------------------------------------------------------------------------------

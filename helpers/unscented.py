@@ -38,7 +38,7 @@ import scipy.linalg
 
 from . import numdiff
 from .plotting import new_figure
-from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar
+from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar, cholesky
 from .widgets import ViewResult, float_slider, interactive_view, log_slider
 
 # ----------------------------------------------------------------------------------------
@@ -56,15 +56,9 @@ def _mean_cov(mu, P, names=("mu", "P")):
 
 
 def _chol(name, M):
-    """Lower Cholesky factor, with a message naming the matrix instead of a bare LinAlgError."""
-    try:
-        return np.linalg.cholesky(M)
-    except np.linalg.LinAlgError:
-        eig = np.linalg.eigvalsh((M + M.T) / 2)
-        raise ValueError(
-            f"{name}: Cholesky factorization failed because the matrix is not positive definite "
-            f"(smallest eigenvalue {eig[0]:.3g}); pass a valid covariance, or for a singular one "
-            f"add a small jitter (e.g. 1e-12 * I), and keep L + lambda > 0") from None
+    """Lower Cholesky factor with a message naming the matrix (:func:`helpers.validation.cholesky`)."""
+    return cholesky(name, M,
+                    hint='pass a valid covariance, or for a singular one add a small jitter (e.g. 1e-12 * I), and keep L + lambda > 0')
 
 
 def _cov_fast(name, value, *, strict):

@@ -123,3 +123,18 @@ def check_scalar(name: str, value, *, low: float | None = None, high: float | No
     if high is not None and (value >= high if high_open else value > high):
         raise ValueError(f"{name}: must be {'<' if high_open else '<='} {high}, got {value}")
     return value
+
+
+def cholesky(name: str, M, *, hint: str = "pass a valid covariance (symmetric, positive definite)") -> np.ndarray:
+    """Lower Cholesky factor ``L`` (``M = L L^T``), or a ``ValueError`` naming the matrix.
+
+    A bare ``LinAlgError`` says neither which matrix failed nor what to do; this message
+    gives the name, the smallest eigenvalue and ``hint``.
+    """
+    M = np.asarray(M, dtype=float)
+    try:
+        return np.linalg.cholesky(M)
+    except np.linalg.LinAlgError:
+        eig = np.linalg.eigvalsh((M + M.T) / 2)
+        raise ValueError(f"{name}: Cholesky factorization failed because the matrix is not positive "
+                         f"definite (smallest eigenvalue {eig[0]:.3g}); {hint}") from None

@@ -37,3 +37,11 @@ def test_accepts_good_input():
     assert v.check_definite("P", np.diag([1.0, 0.0]), strict=False).shape == (2, 2)
     assert v.check_int("n", np.int64(3), low=1, high=3) == 3
     assert v.check_scalar("lam", 1.0, low=0.0, high=1.0, low_open=True) == 1.0
+
+
+def test_cholesky_names_the_matrix_and_says_what_to_do():
+    L = v.cholesky("P", [[4.0, 2.0], [2.0, 3.0]])
+    np.testing.assert_allclose(L @ L.T, [[4.0, 2.0], [2.0, 3.0]])
+    assert L[0, 1] == 0.0  # lower factor
+    with pytest.raises(ValueError, match=r"^R: Cholesky factorization failed .* smallest eigenvalue -1; add jitter"):
+        v.cholesky("R", [[1.0, 0.0], [0.0, -1.0]], hint="add jitter")
