@@ -43,5 +43,5 @@ def test_cholesky_names_the_matrix_and_says_what_to_do():
     L = v.cholesky("P", [[4.0, 2.0], [2.0, 3.0]])
     np.testing.assert_allclose(L @ L.T, [[4.0, 2.0], [2.0, 3.0]])
     assert L[0, 1] == 0.0  # lower factor
-    with pytest.raises(ValueError, match=r"^R: Cholesky factorization failed .* smallest eigenvalue -1\); add jitter"):
+    with pytest.raises(ValueError, match=r"^R: Cholesky factorization failed .*\(smallest eigenvalue -1\); add jitter"):
         v.cholesky("R", [[1.0, 0.0], [0.0, -1.0]], hint="add jitter")
