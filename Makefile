@@ -21,7 +21,8 @@ SEEDMAP_JSON := $(VENV)/seedmap-results.json
 LAB_PORT ?= 8888
 # Classroom mode (make demo): Voila flags, the same as DEMO_ARGS in tests/ui/conftest.py.
 DEMO_PORT  ?= 8866
-DEMO_FLAGS := --Voila.ip=127.0.0.1 --theme=light --strip_sources=True --show_tracebacks=True
+# --VoilaExecutor.timeout=20 bounds the nbclient widget-cell stall (jupyter/nbclient#312) to 20 s.
+DEMO_FLAGS := --Voila.ip=127.0.0.1 --theme=light --strip_sources=True --show_tracebacks=True --VoilaExecutor.timeout=20
 DEMO_NB     = $(if $(wildcard $(NB)),$(NB),notebooks/$(basename $(notdir $(NB))).ipynb)
 # JupyterLab refuses to run as root without --allow-root (containers, CI machines).
 ROOT_FLAG := $(if $(filter 0,$(shell id -u)),--allow-root,)

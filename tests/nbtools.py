@@ -68,12 +68,14 @@ def normalize(nb):
     return nb
 
 
-def execute(path: Path, timeout: int = 180, attempts: int = 3) -> None:
+def execute(path: Path, timeout: int = 60, attempts: int = 3) -> None:
     """Run every cell of ``path`` with the current environment's kernel, then normalize.
 
     nbclient occasionally stops hearing a widget cell's reply although the kernel is idle
-    (jupyter/nbclient#312, seen here with ipykernel 7.4 about once in 5-30 runs); such a run
-    ends with a cell timeout, and the whole notebook is executed again, up to ``attempts`` times.
+    (jupyter/nbclient#312; with ipykernel 7.4.0, 3 in 20 runs of the Appendix A notebook). The
+    reply is picked up when the per-cell wait times out, so ``timeout`` bounds that stall
+    (every cell here takes well under 60 s); should a cell really time out or the kernel die,
+    the whole notebook is executed again, up to ``attempts`` times.
     """
     from nbclient import NotebookClient
     from nbclient.exceptions import CellTimeoutError, DeadKernelError

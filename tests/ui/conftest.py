@@ -47,7 +47,12 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-backg
                  "--disable-background-timer-throttling", "--disable-renderer-backgrounding",
                  "--disable-dev-shm-usage"]
 # Voila flags of the classroom mode: the Makefile's DEMO_FLAGS (`make demo`) are the same ones.
-DEMO_ARGS = ["--Voila.ip=127.0.0.1", "--theme=light", "--strip_sources=True", "--show_tracebacks=True"]
+# --VoilaExecutor.timeout: nbclient, which Voila runs the notebook with, sometimes stops hearing
+# a widget cell's reply (jupyter/nbclient#312; seen here as a page stuck at "Executing 30 of 32").
+# The reply is found when the wait times out, so a bounded per-cell wait turns a hang into a
+# delay of at most that long. Every cell of these notebooks takes well under 20 s.
+DEMO_ARGS = ["--Voila.ip=127.0.0.1", "--theme=light", "--strip_sources=True", "--show_tracebacks=True",
+             "--VoilaExecutor.timeout=20"]
 ENABLE_HINT = ("enable with: apt-get install chromium (Debian; or set UI_CHROMIUM=/path/to/chromium) "
                "and pip install -r tests/ui-requirements.txt")
 
