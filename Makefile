@@ -46,8 +46,13 @@ $(VENV)/pyvenv.cfg:
 	$(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install --quiet --upgrade pip
 
+# JupyterLab defaults for a classroom without network: no news or update-check toast.
+LAB_OVERRIDES := $(VENV)/share/jupyter/lab/settings/overrides.json
+
 $(RUN_STAMP): $(VENV)/pyvenv.cfg
 	$(VPY) -m pip install --quiet -r environment.txt
+	mkdir -p $(dir $(LAB_OVERRIDES))
+	echo '{"@jupyterlab/apputils-extension:notification": {"fetchNews": "false", "checkForUpdates": false}}' > $(LAB_OVERRIDES)
 	rm -f $(VENV)/.stamp-runtime-*
 	touch $@
 
