@@ -253,6 +253,11 @@ def rls_init_batch(Phi, y, lam: float = 1.0):
     return P @ (Phi.T @ (w * y)), (P + P.T) / 2
 
 
+def _initial_theta(theta0, n):
+    """The estimators' starting point: ``theta0`` (checked, copied) or zeros."""
+    return np.zeros(n) if theta0 is None else as_vector("theta0", theta0, size=n).copy()
+
+
 def _rls_step(theta, P, phi, eps, lam, gain_phi=None):
     """One RLS update with forgetting, (7.17)-(7.19)/(7.20), in the inversion-lemma form.
 
@@ -316,7 +321,7 @@ def rls(Phi, y, *, lam: float = 1.0, theta0=None, P0=None, p0: float = 1e4,
     Phi, y = _regression_data(Phi, y)
     N, n = Phi.shape
     lam = check_lambda(lam)
-    theta = np.zeros(n) if theta0 is None else as_vector("theta0", theta0, size=n).copy()
+    theta = _initial_theta(theta0, n)
     if P0 is None:
         P = check_scalar("p0", p0, low=0.0, low_open=True) * np.eye(n)
     else:
@@ -361,7 +366,7 @@ def rls_information(Phi, y, *, lam: float = 1.0, theta0=None, P0=None, p0: float
     Phi, y = _regression_data(Phi, y)
     N, n = Phi.shape
     lam = check_lambda(lam)
-    theta = np.zeros(n) if theta0 is None else as_vector("theta0", theta0, size=n).copy()
+    theta = _initial_theta(theta0, n)
     Pinv = np.eye(n) / p0 if P0 is None else np.linalg.inv(as_matrix("P0", P0, shape=(n, n)))
     thetas, Pinvs = np.empty((N, n)), np.empty((N, n, n))
     for k in range(N):
@@ -416,7 +421,7 @@ def rls_detect(Phi, y, sigma2: float, *, window: int = 10, alpha: float = 1e-4,
     alpha = check_scalar("alpha", alpha, low=0.0, high=1.0, low_open=True, high_open=True)
     p_reset = check_scalar("p_reset", p_reset, low=0.0, low_open=True)
     threshold = float(scipy.stats.chi2.ppf(1.0 - alpha, window))
-    theta = np.zeros(n) if theta0 is None else as_vector("theta0", theta0, size=n).copy()
+    theta = _initial_theta(theta0, n)
     P = check_scalar("p0", p0, low=0.0, low_open=True) * np.eye(n)
     thetas, Ps, innov = np.empty((N, n)), np.empty((N, n, n)), np.empty(N)
     stat = np.full(N, np.nan)
@@ -490,7 +495,7 @@ def projection(Phi, y, *, gamma: float = 1.0, alpha: float = 1.0, theta0=None,
     gamma = _check_gamma(gamma, strict)
     alpha = check_scalar("alpha", alpha, low=0.0, low_open=True)
     N, n = Phi.shape
-    theta = np.zeros(n) if theta0 is None else as_vector("theta0", theta0, size=n).copy()
+    theta = _initial_theta(theta0, n)
     out = np.empty((N, n))
     for k in range(N):
         phi = Phi[k]
@@ -503,7 +508,7 @@ def stochastic_approximation(Phi, y, *, theta0=None) -> np.ndarray:
     """Stochastic approximation (7.30): the gain is ``phi(k) / sum_{i<=k} phi(i)^T phi(i)``."""
     Phi, y = _regression_data(Phi, y)
     N, n = Phi.shape
-    theta = np.zeros(n) if theta0 is None else as_vector("theta0", theta0, size=n).copy()
+    theta = _initial_theta(theta0, n)
     out = np.empty((N, n))
     S = 0.0
     for k in range(N):
@@ -525,7 +530,7 @@ def lms(Phi, y, *, gamma: float, theta0=None) -> np.ndarray:
     Phi, y = _regression_data(Phi, y)
     gamma = check_scalar("gamma", gamma, low=0.0, low_open=True)
     N, n = Phi.shape
-    theta = np.zeros(n) if theta0 is None else as_vector("theta0", theta0, size=n).copy()
+    theta = _initial_theta(theta0, n)
     out = np.empty((N, n))
     for k in range(N):
         phi = Phi[k]

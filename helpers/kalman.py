@@ -64,6 +64,19 @@ def _chol(name, M):
                     hint='check that it is a valid covariance (symmetric, positive definite), e.g. use the Joseph-form update or add a small multiple of the identity')
 
 
+def _process_model(n, A, Q, G):
+    """Validated ``A`` (n x n), ``G`` (n x l_w, default I) and ``Q`` (l_w x l_w, PSD) of (10.9)."""
+    A = as_matrix("A", A, shape=(n, n))
+    G = np.eye(n) if G is None else as_matrix("G", G, shape=(n, None))
+    return A, G, _covariance("Q", Q, G.shape[1], strict=False)
+
+
+def _measurement_model(n, C, R):
+    """Validated ``C`` (m x n) and ``R`` (m x m, positive definite) of (10.10)."""
+    C = as_matrix("C", C, shape=(None, n))
+    return C, _covariance("R", R, C.shape[0])
+
+
 # ----------------------------------------------------------------------------------------
 # 10.1 Weighted least squares
 # ----------------------------------------------------------------------------------------
@@ -242,9 +255,7 @@ def kf_predict(x, P, A, Q, *, G=None, B=None, u=None):
     x = as_vector("x", x)
     n = x.size
     P = _covariance("P", P, n, strict=False)
-    A = as_matrix("A", A, shape=(n, n))
-    G = np.eye(n) if G is None else as_matrix("G", G, shape=(n, None))
-    Q = _covariance("Q", Q, G.shape[1], strict=False)
+    A, G, Q = _process_model(n, A, Q, G)
     x_prior = A @ x
     if B is not None or u is not None:
         if B is None or u is None:
@@ -364,12 +375,9 @@ def kalman_filter(ys, x0, P0, A, C, Q, R, *, G=None, B=None, us=None, form: str 
     x = as_vector("x0", x0)
     n = x.size
     P = _covariance("P0", P0, n)
-    A = as_matrix("A", A, shape=(n, n))
-    C = as_matrix("C", C, shape=(None, n))
+    A, G, Q = _process_model(n, A, Q, G)
+    C, R = _measurement_model(n, C, R)
     m = C.shape[0]
-    G = np.eye(n) if G is None else as_matrix("G", G, shape=(n, None))
-    Q = _covariance("Q", Q, G.shape[1], strict=False)
-    R = _covariance("R", R, m)
     ys = np.asarray(ys, dtype=float)
     if ys.ndim == 1 and m == 1:
         ys = ys[:, None]
@@ -432,11 +440,9 @@ def covariance_recursion(P0, A, C, Q, R, n_steps: int, *, G=None, form: str = "j
     n_steps = check_int("n_steps", n_steps, low=1)
     P0 = np.asarray(P0, dtype=float)
     n = _covariance("P0", P0).shape[0]
-    A = as_matrix("A", A, shape=(n, n))
-    C = as_matrix("C", C, shape=(None, n))
-    G = np.eye(n) if G is None else as_matrix("G", G, shape=(n, None))
-    GQG = G @ _covariance("Q", Q, G.shape[1], strict=False) @ G.T
-    R = _covariance("R", R, C.shape[0])
+    A, G, Q = _process_model(n, A, Q, G)
+    C, R = _measurement_model(n, C, R)
+    GQG = G @ Q @ G.T
     I = np.eye(n)
     P = P0.copy()
     min_eig, max_asym = np.inf, 0.0
@@ -506,10 +512,9 @@ def steady_state(A, C, Q, R, *, G=None):
     """
     A = as_matrix("A", A, square=True)
     n = A.shape[0]
-    C = as_matrix("C", C, shape=(None, n))
-    G = np.eye(n) if G is None else as_matrix("G", G, shape=(n, None))
-    GQG = G @ _covariance("Q", Q, G.shape[1], strict=False) @ G.T
-    R = _covariance("R", R, C.shape[0])
+    A, G, Q = _process_model(n, A, Q, G)
+    C, R = _measurement_model(n, C, R)
+    GQG = G @ Q @ G.T
     P_prior = scipy.linalg.solve_discrete_are(A.T, C.T, GQG, R)
     P_prior = (P_prior + P_prior.T) / 2
     S = C @ P_prior @ C.T + R
@@ -544,10 +549,9 @@ def steady_state_for_gain(A, C, Q, R, K, *, G=None):
     """
     A = as_matrix("A", A, square=True)
     n = A.shape[0]
-    C = as_matrix("C", C, shape=(None, n))
-    G = np.eye(n) if G is None else as_matrix("G", G, shape=(n, None))
-    GQG = G @ _covariance("Q", Q, G.shape[1], strict=False) @ G.T
-    R = _covariance("R", R, C.shape[0])
+    A, G, Q = _process_model(n, A, Q, G)
+    C, R = _measurement_model(n, C, R)
+    GQG = G @ Q @ G.T
     K = as_matrix("K", K, shape=(n, C.shape[0]))
     F = A @ (np.eye(n) - K @ C)
     rho = float(np.max(np.abs(np.linalg.eigvals(F))))
@@ -655,11 +659,8 @@ def simulate(A, C, Q, R, x0, n_steps: int, rng, *, G=None, B=None, us=None):
     """
     x = as_vector("x0", x0)
     n = x.size
-    A = as_matrix("A", A, shape=(n, n))
-    C = as_matrix("C", C, shape=(None, n))
-    G = np.eye(n) if G is None else as_matrix("G", G, shape=(n, None))
-    Q = _covariance("Q", Q, G.shape[1], strict=False)
-    R = _covariance("R", R, C.shape[0])
+    A, G, Q = _process_model(n, A, Q, G)
+    C, R = _measurement_model(n, C, R)
     n_steps = check_int("n_steps", n_steps, low=1)
     eq, Vq = np.linalg.eigh(Q)
     Lq = Vq * np.sqrt(np.maximum(eq, 0.0))            # Lq Lq^T = Q, also for singular Q

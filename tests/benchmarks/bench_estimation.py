@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import io
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -20,18 +19,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 from helpers import kalman as km  # noqa: E402
+from timing import best_of  # noqa: E402
 from helpers import matrix_algebra as ma  # noqa: E402
 from helpers import unscented as ut  # noqa: E402
-
-
-def best_of(fn, repeat=5, number=1):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        for _ in range(number):
-            fn()
-        times.append((time.perf_counter() - t) / number)
-    return min(times)
 
 
 def bench_kf(n_steps=2000, planar=False):
@@ -58,7 +48,7 @@ def bench_kf(n_steps=2000, planar=False):
             f.predict()
             f.update(y)
 
-    return best_of(ours) / n_steps, best_of(theirs) / n_steps
+    return best_of(ours, repeat=5) / n_steps, best_of(theirs, repeat=5) / n_steps
 
 
 def bench_ukf(n_steps=300):
@@ -91,7 +81,7 @@ def bench_ukf(n_steps=300):
         return f.x
 
     assert np.allclose(ours(), theirs(), atol=1e-8)
-    return best_of(ours) / n_steps, best_of(theirs) / n_steps
+    return best_of(ours, repeat=5) / n_steps, best_of(theirs, repeat=5) / n_steps
 
 
 def bench_view(view, **params):

@@ -29,19 +29,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 
 from helpers import fuzzy as fz  # noqa: E402
+from timing import best_of  # noqa: E402
 from helpers.fuzzy_inference import gensurf  # noqa: E402
 from test_fuzzy_inference import _skfuzzy_vibration  # noqa: E402
 
 N_GRID, N_POINT = 101, 300
-
-
-def best(fn, repeat=3, clock=time.perf_counter):
-    t = np.inf
-    for _ in range(repeat):
-        t0 = clock()
-        fn()
-        t = min(t, clock() - t0)
-    return t
 
 
 def main():
@@ -51,18 +43,18 @@ def main():
         v = fz.vibration_view(method="centroid", frequency=0.2, amplitude=5.0, fine_b=0.16)
         FigureCanvasAgg(v.figure).draw()
     redraw()                  # warm-up (font cache)
-    t_redraw = best(redraw, repeat=10)
+    t_redraw = best_of(redraw, repeat=10)
     # CPU time of this process: excludes the time other processes hold the 2 cores
-    t_redraw_cpu = best(redraw, repeat=10, clock=time.process_time)
+    t_redraw_cpu = best_of(redraw, repeat=10, clock=time.process_time)
 
     def redraw_png():  # what the inline backend does, with the notebook's bbox_inches=None
         v = fz.vibration_view(method="centroid", frequency=0.2, amplitude=5.0, fine_b=0.16)
         v.figure.savefig(io.BytesIO(), format="png")
-    t_png = best(redraw_png, repeat=10)
+    t_png = best_of(redraw_png, repeat=10)
 
     fis = fz.vibration_fis()
     F, A = np.meshgrid(np.linspace(0, 0.5, N_GRID), np.linspace(0, 10, N_GRID))
-    t_ours = best(lambda: gensurf(fis, N_GRID))
+    t_ours = best_of(lambda: gensurf(fis, N_GRID))
 
     sim = _skfuzzy_vibration(101)
     idx = np.random.default_rng(0).choice(F.size, N_POINT, replace=False)
@@ -72,7 +64,7 @@ def main():
             sim.input["torque_frequency"] = float(F.flat[k])
             sim.input["torque_amplitude"] = float(A.flat[k])
             sim.compute()
-    t_point = best(point_by_point, repeat=1) * F.size / N_POINT
+    t_point = best_of(point_by_point, repeat=1) * F.size / N_POINT
 
     sim_arr = _skfuzzy_vibration(101)
 
@@ -80,7 +72,7 @@ def main():
         sim_arr.input["torque_frequency"] = F.ravel()
         sim_arr.input["torque_amplitude"] = A.ravel()
         sim_arr.compute()
-    t_array = best(array_mode, repeat=1)
+    t_array = best_of(array_mode, repeat=1)
 
     print(f"vibration FIS surface, {N_GRID}x{N_GRID} = {F.size} points")
     print(f"{'implementation':42s} {'time (s)':>10s} {'ratio':>9s}")

@@ -19,15 +19,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 from helpers import lqr, optimization  # noqa: E402
-
-
-def best_of(f, repeat=3, clock=time.perf_counter):
-    best = np.inf
-    for _ in range(repeat):
-        t0 = clock()
-        f()
-        best = min(best, clock() - t0)
-    return best
+from timing import best_of  # noqa: E402
 
 
 def main():
