@@ -30,7 +30,7 @@ ROOT_FLAG := $(if $(filter 0,$(shell id -u)),--allow-root,)
 export MPLBACKEND := Agg
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: lab test unit ui demo nbtest notebooks seedmap venv clean help
+.PHONY: lab test unit ui demo nbtest notebooks seedmap bench venv clean help
 
 help:
 	@echo "make lab        start JupyterLab on notebooks/ (creates .venv on first use)"
@@ -39,6 +39,7 @@ help:
 	@echo "make demo NB=A_matrix_algebra   serve one notebook as a code-hidden dashboard (Voila)"
 	@echo "make notebooks  re-execute every notebook in place (deterministic, normalized)"
 	@echo "make seedmap    which seed equations are checked by a passing test"
+	@echo "make bench      benchmarks side by side with the references -> benchmarks/RESULTS.md (QUICK=1: smoke run)"
 	@echo "make clean      remove .venv and caches"
 
 $(VENV)/pyvenv.cfg:
@@ -107,6 +108,12 @@ seedmap: $(TEST_STAMP)
 	rm -f $(SEEDMAP_JSON)
 	$(VPY) -m pytest -q -m seed_eq --seedmap-json=$(SEEDMAP_JSON) tests
 	@$(VPY) -m helpers.seedmap --results $(SEEDMAP_JSON) --missing
+
+# Benchmarks (benchmarks/): ours against the references in one process, widget and notebook
+# timings, scaling laws. The full run rewrites benchmarks/RESULTS.md and benchmarks/scaling.png;
+# QUICK=1 runs tiny problems once and only prints (a unit test runs it so the code cannot rot).
+bench: $(TEST_STAMP)
+	$(VPY) -m benchmarks $(if $(QUICK),--quick) $(BENCH_ARGS)
 
 clean:
 	rm -rf $(VENV) .pytest_cache */__pycache__ *.egg-info artifacts

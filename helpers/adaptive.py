@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from .plotting import new_figure
+from .plotting import fast_axes, fixed_figure, new_figure
 from .validation import as_vector, check_int, check_scalar
 from .widgets import ViewResult, float_slider, interactive_view, log_slider
 
@@ -224,7 +224,8 @@ def mras_mit(gamma: float, *, t_end: float = 100.0, h: float = 0.02, amplitude: 
 
 def mras_figure(res: MRASResult, gamma: float):
     """Three panels of an MRAS run: outputs ``y``, ``ym`` and ``uc``; control ``u``; ``theta`` and its ideal."""
-    fig, axes = new_figure(3, 1, figsize=(9.0, 7.5), sharex=True)
+    fig, axes = fixed_figure(3, 1, figsize=(9.0, 7.5), left=0.1, right=0.98, bottom=0.07, top=0.95, hspace=0.1,
+                             sharex=True)
     axes[0].plot(res.t, res.ym, color="black", lw=2.2, alpha=0.5, label=r"model output $y_m$")
     axes[0].plot(res.t, res.y, color="tab:blue", lw=1.3, label="plant output y")
     axes[0].plot(res.t, res.uc, color="gray", ls=":", lw=1, label=r"command $u_c$")
@@ -248,6 +249,7 @@ def mras_figure(res: MRASResult, gamma: float):
     axes[2].legend(loc="upper left", ncol=4)
     for ax in axes:
         ax.grid(alpha=0.3)
+    fast_axes(axes)
     return fig
 
 

@@ -29,9 +29,9 @@ import scipy.linalg
 from . import numdiff
 from .fuzzy_inference import DEFUZZ_METHODS, MamdaniFIS, defuzz, gensurf
 from .fuzzy_sets import MF_FUNCTIONS, gbellmf, trapmf
-from .plotting import new_figure
+from .plotting import fast_axes, fixed_figure, new_figure
 from .validation import as_vector, check_int, check_scalar
-from .widgets import ViewResult, float_slider, interactive_view
+from .widgets import ViewResult, dropdown, float_slider, interactive_view
 
 # ----------------------------------------------------------------------------------------
 # 12.5.1 Vibration detection
@@ -387,28 +387,6 @@ def _message_figure(text):
     return fig
 
 
-def _fixed_layout_figure(nrows, ncols, *, figsize):
-    """Like :func:`helpers.plotting.new_figure` (same style, no pyplot) but with fixed margins.
-
-    Constrained layout costs about 0.3 s per redraw of the 4-panel widget figure on a
-    2-core machine, which alone would break the 150 ms redraw budget.
-    """
-    import matplotlib as mpl
-    from matplotlib.figure import Figure
-    from matplotlib.ticker import MaxNLocator
-
-    from .plotting import STYLE
-
-    with mpl.rc_context(STYLE):
-        fig = Figure(figsize=figsize, dpi=80)
-        axes = fig.subplots(nrows, ncols, gridspec_kw=dict(left=0.06, right=0.94, bottom=0.08,
-                                                           top=0.95, hspace=0.38, wspace=0.22))
-    for ax in np.ravel(axes):
-        ax.xaxis.set_major_locator(MaxNLocator(5))
-        ax.yaxis.set_major_locator(MaxNLocator(5))
-    return fig, axes
-
-
 def vibration_view(method: str = "centroid", frequency: float = 0.2, amplitude: float = 5.0,
                    **params) -> ViewResult:
     """Pure view of the widget: membership functions, aggregated output, likelihood surface.
@@ -435,7 +413,8 @@ def vibration_view(method: str = "centroid", frequency: float = 0.2, amplitude: 
         y, agg = fis.aggregate(point)
         F, A, Z = gensurf(fis, WIDGET_GRID)
     fired = not any("No rules fired" in str(w.message) for w in caught)
-    fig, axes = _fixed_layout_figure(2, 2, figsize=(12.0, 7.5))
+    fig, axes = fixed_figure(2, 2, figsize=(12.0, 7.5), dpi=80, left=0.06, right=0.94, bottom=0.08, top=0.95,
+                             hspace=0.38, wspace=0.22)
     # no grids and one legend less: each costs ~20-40 ms per redraw (budget 150 ms)
     _plot_terms(axes[0, 0], np.linspace(*FREQ_RANGE, 501), fis.inputs[0], "frequency sets (trapmf)",
                 "oscillation frequency (Hz)", grid=False, legend=False)
@@ -452,6 +431,7 @@ def vibration_view(method: str = "centroid", frequency: float = 0.2, amplitude: 
     fig.colorbar(cs, ax=axes[1, 1], label="likelihood", fraction=0.05, pad=0.02, ticks=[0, 0.5, 1])
     for ax in (axes[0, 0], axes[0, 1], axes[1, 0]):
         ax.set_yticks([0, 0.5, 1])
+    fast_axes(axes)
     grades = [f"{v:.2f}" for v in fis.inputs[0].fuzzify(np.array(point[0]))] + \
         [f"{v:.2f}" for v in fis.inputs[1].fuzzify(np.array(point[1]))]
     readout = (f"f={point[0]:.3f} Hz, A={point[1]:.2f}, {method}: likelihood = {value:.3f} "
@@ -462,11 +442,8 @@ def vibration_view(method: str = "centroid", frequency: float = 0.2, amplitude: 
 
 def vibration_widget():
     """Sliders for the frequency trapezoid corners, the amplitude bells, the method and the point."""
-    import ipywidgets
-
     d = _defaults()
-    controls = {"method": ipywidgets.Dropdown(options=list(DEFUZZ_METHODS), value="centroid",
-                                              description="defuzz method"),
+    controls = {"method": dropdown("defuzz method", DEFUZZ_METHODS, "centroid"),
                 "frequency": float_slider("frequency (Hz)", 0.0, 0.5, 0.2, 0.005),
                 "amplitude": float_slider("amplitude", 0.0, 10.0, 5.0, 0.05)}
     for name in _FREQ_SLIDERS:

@@ -33,7 +33,7 @@ import numpy as np
 import scipy.linalg
 import scipy.stats
 
-from .plotting import new_figure
+from .plotting import fast_axes, fixed_figure
 from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar
 from .widgets import ViewResult, float_slider, interactive_view, log_slider
 
@@ -862,7 +862,8 @@ def tracking_problem(N: int = FORGET_N, sigma: float = 0.1, seed: int = FORGET_S
 
 def forgetting_figure(lam, res: RLSResult, theta_true, *, title: str = ""):
     """Three panels: parameter tracking, ``trace P`` (log) and the innovation."""
-    fig, axes = new_figure(3, 1, figsize=(9.0, 7.5), sharex=True)
+    fig, axes = fixed_figure(3, 1, figsize=(9.0, 7.5), left=0.1, right=0.98, bottom=0.07, top=0.95, hspace=0.1,
+                             sharex=True)
     k = np.arange(theta_true.shape[0])
     colors = ("tab:blue", "tab:orange")
     for i in range(theta_true.shape[1]):
@@ -880,6 +881,7 @@ def forgetting_figure(lam, res: RLSResult, theta_true, *, title: str = ""):
     axes[2].set_xlabel("sample k")
     for ax in axes:
         ax.grid(alpha=0.3)
+    fast_axes(axes)
     return fig
 
 
@@ -938,7 +940,7 @@ def simplified_errors(gamma: float = 1.0, alpha: float = 0.1, *, lms_gamma: floa
 
 def simplified_figure(errors: dict, *, title: str = ""):
     """Parameter error norm against the sample index (log scale) for each named estimator."""
-    fig, ax = new_figure(figsize=(9.0, 4.5))
+    fig, ax = fixed_figure(figsize=(9.0, 4.5), left=0.1, right=0.98, bottom=0.11, top=0.93)
     for name, err in errors.items():
         ax.semilogy(np.arange(1, err.size + 1), np.maximum(err, 1e-6), label=name, lw=1.4)
     ax.set_xlabel("sample k")
@@ -946,6 +948,7 @@ def simplified_figure(errors: dict, *, title: str = ""):
     ax.set_title(title or "Simplified estimators against RLS")
     ax.grid(alpha=0.3, which="both")
     ax.legend(loc="lower left")
+    fast_axes(ax)
     return fig
 
 

@@ -39,7 +39,7 @@ import numpy as np
 import scipy.linalg
 import scipy.stats
 
-from .plotting import new_figure
+from .plotting import fast_axes, fixed_figure
 from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar, cholesky
 from .widgets import ViewResult, interactive_view, int_slider, log_slider
 
@@ -615,6 +615,41 @@ def chi2_band(dof: int, n_steps: int, level: float = 0.95):
     return float(lo), float(hi)
 
 
+def nees_band(A, C, Q, R, n_steps: int, *, G=None, level: float = 0.95):
+    """Two-sided ``level`` band of the **time average** of the NEES of a correct filter in steady state.
+
+    Unlike the innovations, the estimation errors of a Kalman filter are correlated in time:
+    in steady state ``e_k = F e_{k-1} + (noise)`` with ``F = (I - K C) A``, so
+    ``Cov(e_{k+l}, e_k) = F^l P`` (``P``, ``K`` from :func:`steady_state`).  For Gaussian
+    errors ``Cov(NEES_{k+l}, NEES_k) = c_l = 2 tr(P^-1 F^l P F^lT)``, and the time average
+    of ``N`` values has mean ``n`` and variance
+    ``V = (c_0 + 2 sum_{l=1}^{N-1} (1 - l/N) c_l) / N``.  The band is that of the scaled
+    chi-square ``g chi2(nu)`` with the same mean and variance (``g = V / 2n``,
+    ``nu = 2 n^2 / V``); with ``F = 0`` it is :func:`chi2_band`.  :func:`chi2_band` applied to a
+    time average of NEES is too narrow: on the tracking example it flags a perfectly tuned
+    filter one time in three (``tests/test_kalman.py::test_nees_band_false_alarm_rate``).
+    """
+    n_steps = check_int("n_steps", n_steps, low=1)
+    level = check_scalar("level", level, low=0.0, high=1.0, low_open=True, high_open=True)
+    A = as_matrix("A", A, square=True)
+    n = A.shape[0]
+    C = as_matrix("C", C, shape=(None, n))
+    _, P, K = steady_state(A, C, Q, R, G=G)
+    F = (np.eye(n) - K @ C) @ A
+    Pinv = np.linalg.inv(P)
+    c = np.empty(n_steps)
+    Fl = np.eye(n)
+    for lag in range(n_steps):
+        c[lag] = 2.0 * np.trace(Pinv @ Fl @ P @ Fl.T)
+        Fl = F @ Fl
+    lags = np.arange(1, n_steps)
+    V = (c[0] + 2.0 * np.sum((1.0 - lags / n_steps) * c[1:])) / n_steps
+    g, nu = V / (2.0 * n), 2.0 * n**2 / V
+    a = (1 - level) / 2
+    lo, hi = g * scipy.stats.chi2.ppf([a, 1 - a], nu)
+    return float(lo), float(hi)
+
+
 def consistency_verdict(value: float, band) -> str:
     """``"consistent"``, ``"overconfident"`` (statistic above the band) or ``"underconfident"``."""
     lo, hi = band
@@ -725,8 +760,8 @@ def tracking_run(q_filter=0.01, r_filter=1.0, q_true=0.01, r_true=1.0, seed=0, n
     skip = 10
     ne = nees(e, kf.P)
     ni = nis(kf.innovation, kf.S)
-    nb = chi2_band(2, n_steps - skip)
-    ib = chi2_band(1, n_steps - skip)
+    nb = nees_band(filt["A"], filt["C"], filt["Q"], filt["R"], n_steps - skip, G=filt["G"])   # correlated errors
+    ib = chi2_band(1, n_steps - skip)                                                          # white innovations
     v1 = consistency_verdict(float(ne[skip:].mean()), nb)
     v2 = consistency_verdict(float(ni[skip:].mean()), ib)
     verdict = "consistent" if v1 == v2 == "consistent" else (v1 if v1 != "consistent" else v2)
@@ -734,21 +769,9 @@ def tracking_run(q_filter=0.01, r_filter=1.0, q_true=0.01, r_true=1.0, seed=0, n
     return TrackingRun(np.arange(n_steps) * QR_DT, xs, ys, kf, ne, ni, nb, ib, rmse, verdict)
 
 
-def fixed_layout_figure(nrows, ncols, *, figsize, **gridspec):
-    """:func:`helpers.plotting.new_figure` with fixed margins instead of constrained layout.
-
-    Constrained layout measures every text box on each draw and costs about 40% of the
-    render time of a four-panel figure; widgets that redraw on every slider release use
-    fixed gridspec margins (``left``, ``right``, ``bottom``, ``top``, ``wspace``, ``hspace``).
-    """
-    fig, axes = new_figure(nrows, ncols, figsize=figsize, gridspec_kw=gridspec)
-    fig.set_layout_engine("none")
-    return fig, axes
-
-
 def tracking_figure(run: TrackingRun, *, title: str = ""):
     """Four panels: position and velocity errors (truth - estimate, +-2 sigma), innovations, NEES/NIS."""
-    fig, axes = fixed_layout_figure(2, 2, figsize=(11.0, 6.6), left=0.07, right=0.985, bottom=0.075,
+    fig, axes = fixed_figure(2, 2, figsize=(11.0, 6.6), left=0.07, right=0.985, bottom=0.075,
                                     top=0.9, wspace=0.2, hspace=0.42)
     t, kf = run.t, run.kf
     for i, (ax, name, unit) in enumerate(zip(axes[0], ("position", "velocity"), ("m", "m/s"))):
@@ -790,6 +813,7 @@ def tracking_figure(run: TrackingRun, *, title: str = ""):
     ax.axhline(1.0, color="gray", lw=0.6)
     ax.legend(loc="upper right", fontsize=8)
     ax.set_ylim(0, max(max(values) * 1.25, 2.0))
+    fast_axes(axes)
     if title:
         fig.suptitle(title)
     return fig

@@ -37,7 +37,7 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 
-from .plotting import new_figure
+from .plotting import fast_axes, new_figure
 from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar
 from .widgets import ViewResult, interactive_view, log_slider
 
@@ -182,7 +182,10 @@ def dlqr_finite(A, B, Q, R, S_N, N: int) -> FiniteHorizon:
         Ak, Bk, Sk1 = As[k], Bs[k], S[k + 1]
         SB = Sk1 @ Bk
         M = Bk.T @ SB + Rs[k]
-        K[k] = scipy.linalg.solve(M, SB.T @ Ak, assume_a="pos")
+        # numpy's solve, not scipy's: numpy and scipy each bundle an OpenBLAS with its own thread
+        # pool, and alternating between them in this loop made n = 160 20x slower on 2 cores
+        # (benchmarks/RESULTS.md, scaling in n)
+        K[k] = np.linalg.solve(M, SB.T @ Ak)
         Sk = Ak.T @ (Sk1 @ Ak - SB @ K[k]) + Qs[k]
         S[k] = 0.5 * (Sk + Sk.T)
     return FiniteHorizon(S, K)
@@ -981,20 +984,9 @@ def _response_figure(t, x, u, poles, *, discrete: bool, title: str):
     ax.set_title("closed-loop poles")
     ax.legend(loc="upper left", fontsize=8)
     ax.grid(alpha=0.3)
-    _fast_axes(axes)
+    fast_axes(axes)
     fig.suptitle(title)
     return fig
-
-
-def _fast_axes(axes):
-    """Render faster (widget budget): at most 5 ticks per axis, fixed title positions (matplotlib
-    otherwise measures every tick label to place each title)."""
-    from matplotlib.ticker import MaxNLocator
-
-    for ax in np.ravel(axes):
-        ax.xaxis.set_major_locator(MaxNLocator(5))
-        ax.yaxis.set_major_locator(MaxNLocator(5))
-        ax.set_title(ax.get_title(), y=1.01)  # an explicit y switches off automatic placement
 
 
 def dlqr_view(q1: float = 1.0, q2: float = 0.1, r: float = 0.1, T: float = 8.0) -> ViewResult:

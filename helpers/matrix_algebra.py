@@ -28,7 +28,7 @@ import numpy as np
 import scipy.linalg
 
 from . import numdiff
-from .plotting import new_figure
+from .plotting import fast_axes, fixed_figure, new_figure
 from .validation import (as_matrix, as_vector, check_int, check_nonsingular, check_scalar,
                          check_symmetric)
 from .widgets import ViewResult, dropdown, int_slider, interactive_view
@@ -805,7 +805,9 @@ def identity_figure(results, *, title: str = ""):
     results = list(results)
     if not results:
         raise ValueError("results: must contain at least one IdentityResult")
-    fig, ax = new_figure(figsize=(10.0, 0.24 * len(results) + 1.5))
+    height = max(0.24 * len(results) + 1.5, 3.3)   # inches (room for the legend); margins in inches too
+    fig, ax = fixed_figure(figsize=(10.0, height), left=0.43, right=0.98, bottom=0.55 / height,
+                           top=1 - 0.4 / height)
     y = np.arange(len(results))[::-1]
     res = np.array([r.residual for r in results])
     shown = np.log10(np.maximum(res, _FLOOR))
@@ -817,7 +819,13 @@ def identity_figure(results, *, title: str = ""):
             ax.text(lo + 0.15, yi, "exact", va="center", fontsize=7, color="dimgray")
     ax.scatter(np.log10([r.tol for r in results]), y, marker="|", s=140, color="black", zorder=3)
     ax.axvline(np.log10(np.finfo(float).eps), color="gray", ls=":", lw=1)
-    ax.set_yticks(y, [f"{r.section}  {r.statement}" for r in results], fontsize=8)
+    # the statements are plain texts beside the ticks, not tick labels: the axis would measure
+    # all 35 of them on every draw to place its label (half the redraw time of the widget)
+    ax.set_yticks(y)
+    ax.tick_params(axis="y", labelleft=False)
+    for yi, r in zip(y, results):
+        ax.text(-0.008, yi, f"{r.section}  {r.statement}", transform=ax.get_yaxis_transform(), ha="right",
+                va="center", fontsize=8)
     ax.set_ylim(-0.7, len(results) - 0.3)
     ax.set_xlim(lo, 0)
     ax.set_xlabel("log10(relative residual)")
@@ -829,6 +837,7 @@ def identity_figure(results, *, title: str = ""):
     ax.grid(axis="x", alpha=0.3)
     if title:
         ax.set_title(title)
+    fast_axes(ax)
     return fig
 
 

@@ -37,7 +37,7 @@ import numpy as np
 import scipy.linalg
 
 from . import numdiff
-from .plotting import new_figure
+from .plotting import fast_axes, fixed_figure
 from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar, cholesky
 from .widgets import ViewResult, float_slider, interactive_view, log_slider
 
@@ -661,9 +661,8 @@ def ut_comparison(alpha=1.0, beta=2.0, kappa=0.0, mu=UT_MU, P=UT_P, seed=0, n_mc
 
 def ut_figure(c: UTComparison):
     """Input plane with sigma points, output plane with UT vs Monte Carlo ellipses, and the weights."""
-    fig, axes = new_figure(1, 3, figsize=(13.0, 4.4), gridspec_kw={
-        "width_ratios": [1, 1.25, 0.9], "left": 0.055, "right": 0.99, "bottom": 0.12, "top": 0.92, "wspace": 0.3})
-    fig.set_layout_engine("none")
+    fig, axes = fixed_figure(1, 3, figsize=(13.0, 4.4), left=0.055, right=0.99, bottom=0.12, top=0.92, wspace=0.3,
+                             width_ratios=[1, 1.25, 0.9])
     ax = axes[0]
     if c.X is not None:
         ax.scatter(np.degrees(c.X[1]), c.X[0], c=["black"] + ["tab:red"] * (c.X.shape[1] - 1), s=40, zorder=3,
@@ -720,6 +719,7 @@ def ut_figure(c: UTComparison):
                 f"(L = 2, kappa = {c.kappa:g})\nno sigma points exist;\nchoose kappa > -2",
                 ha="center", va="center", fontsize=11, color="tab:red", transform=ax.transAxes)
         axes[1].set_title("output: Monte Carlo only (UT undefined)")
+    fast_axes(axes)
     return fig
 
 

@@ -5,7 +5,10 @@ A widget is three layers:
 1. a **pure view** ``view(**params) -> ViewResult``: computes, builds a
    ``matplotlib.figure.Figure`` and a one-line ``readout``; testable without Jupyter;
 2. :func:`interactive_view`, which wraps the view in ``ipywidgets.interactive``: the
-   callback prints the readout, displays the figure and returns the ``ViewResult``;
+   callback prints the readout, shows the figure as a PNG and returns the ``ViewResult``.
+   It runs the view inside :func:`helpers.plotting.reusing`, so each redraw draws into the
+   figure of the previous one (see :mod:`helpers.plotting`), and renders it with
+   :func:`helpers.plotting.render_png` (one draw; no tight-bbox pass);
 3. slider factories (:func:`int_slider`, :func:`float_slider`, :func:`log_slider`) that
    always set ``continuous_update=False`` and bound the range to the valid domain.
 
@@ -20,10 +23,14 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 import ipywidgets
-from IPython.display import display
+from IPython.display import Image, display
 from matplotlib.figure import Figure
 
+from .plotting import FigurePool, render_png, reusing
+
 _LAYOUT = {"width": "480px"}
+#: With more controls than this, :func:`interactive_view` wraps them in columns.
+WRAP_AFTER = 6
 _STYLE = {"description_width": "140px"}
 
 
@@ -80,17 +87,34 @@ def interactive_view(view: Callable[..., ViewResult], **controls) -> ipywidgets.
         if getattr(control, "continuous_update", False):
             raise ValueError(f"controls: {name} must have continuous_update=False")
 
+    pool = FigurePool()
+
     def callback(**params):
-        result = view(**params)
-        if not isinstance(result, ViewResult):
-            raise TypeError(f"view: must return ViewResult, got {type(result).__name__}")
+        result, png = redraw(view, pool, **params)
         print(result.readout)
-        display(result.figure)
+        display(Image(data=png, format="png"))
         return result
 
     callback.__name__ = getattr(view, "__name__", "view")
     callback.__doc__ = view.__doc__
-    return ipywidgets.interactive(callback, **controls)
+    w = ipywidgets.interactive(callback, **controls)
+    if len(controls) > WRAP_AFTER:
+        # many controls: two columns of sliders on a wide screen, the figure below at full width
+        w.layout = ipywidgets.Layout(display="flex", flex_flow="row wrap", align_items="flex-start")
+        w.children[-1].layout.width = "100%"
+    return w
+
+
+def redraw(view: Callable[..., ViewResult], pool: FigurePool, **params) -> tuple[ViewResult, bytes]:
+    """What one widget callback computes: the view, run with ``pool``'s figures, and its PNG.
+
+    The benchmarks time exactly this (``benchmarks/widgets.py``).
+    """
+    with reusing(pool):
+        result = view(**params)
+    if not isinstance(result, ViewResult):
+        raise TypeError(f"view: must return ViewResult, got {type(result).__name__}")
+    return result, render_png(result.figure)
 
 
 def dropdown(description: str, options, value) -> ipywidgets.Dropdown:

@@ -344,8 +344,33 @@ def test_control_term_Bu():
     without = km.kalman_filter(ys, [0.0, 0.0], np.eye(2), mdl["A"], mdl["C"], mdl["Q"], mdl["R"], G=mdl["G"])
     ne_with = km.nees(with_u.x - xs, with_u.P)[10:].mean()
     ne_without = km.nees(without.x - xs, without.P)[10:].mean()
-    lo, hi = km.chi2_band(2, N - 10, 0.999)
+    lo, hi = km.nees_band(mdl["A"], mdl["C"], mdl["Q"], mdl["R"], N - 10, G=mdl["G"], level=0.999)
     assert lo < ne_with < hi < ne_without
+
+
+def test_nees_band_false_alarm_rate():
+    """A correctly tuned filter must fall outside the 95% band of its time-averaged NEES about
+    5% of the time.  The errors are correlated in time, so the chi-square band of N independent
+    values (``chi2_band``) is too narrow: it flags about a third of the runs.  Binomial
+    tolerances over 300 seeded runs: 5% +- 3 sd = [1.2%, 8.8%]; chi2_band above 20%.
+    """
+    runs = [km.tracking_run(0.01, 1.0, 0.01, 1.0, seed) for seed in range(300)]
+    ne = np.array([r.nees[10:].mean() for r in runs])
+    lo, hi = runs[0].nees_band
+    naive = km.chi2_band(2, km.QR_STEPS - 10)
+    rate = np.mean((ne < lo) | (ne > hi))
+    naive_rate = np.mean((ne < naive[0]) | (ne > naive[1]))
+    assert 0.012 <= rate <= 0.088, rate
+    assert naive_rate > 0.2, naive_rate
+    assert abs(ne.mean() - 2.0) < 3 * ne.std() / np.sqrt(len(ne))     # the mean NEES is n
+
+
+def test_nees_band_reduces_to_chi2_band_for_uncorrelated_errors():
+    # A = 0: the errors do not propagate, F = (I - K C) A = 0, the NEES values are independent
+    lo, hi = km.nees_band(np.zeros((2, 2)), np.eye(2), np.eye(2), np.eye(2), 50)
+    assert np.allclose((lo, hi), km.chi2_band(2, 50), rtol=1e-10)
+    with pytest.raises(ValueError, match="n_steps"):
+        km.nees_band(np.zeros((2, 2)), np.eye(2), np.eye(2), np.eye(2), 0)
 
 
 @pytest.mark.parametrize("seed", range(3))

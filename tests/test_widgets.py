@@ -49,7 +49,9 @@ def test_view_is_pure_and_figure_labelled():
     assert a.readout == b.readout
     ax = a.figure.axes[0]
     assert "residual" in ax.get_xlabel()
-    assert len(ax.get_yticklabels()) == len(ma.IDENTITIES)
+    assert len(ax.get_yticks()) == len(ma.IDENTITIES)
+    statements = [t.get_text() for t in ax.texts if t.get_text() != "exact"]
+    assert statements == [f"{i.section}  {i.statement}" for i in ma.IDENTITIES]
     assert "3x3" in ax.get_title()
 
 

@@ -1,5 +1,6 @@
-"""Every notebook in notebooks/, in a real browser: run all cells in JupyterLab, then move one
-control of every widget and require its readout line and its plot to change.
+"""Every notebook in notebooks/, in a real browser: run all cells in JupyterLab, then move every
+control of every widget and require its readout line and its plot to change (for controls
+after the first, a changed plot alone is accepted: not every parameter is in the readout).
 
 Parametrized over ``notebooks/*.ipynb`` at collection time: a new notebook is covered
 without editing this file.  Screenshots: ``artifacts/ui/<notebook>-widget<k>.png``.
@@ -13,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from ui_driver import (NOTEBOOK_DIR, WIDGET_SELECTOR, cell_problems, exercise_widget, open_in_lab,
-                       page_widget_failures, run_all_cells, shutdown_kernel)
+from ui_driver import (NOTEBOOK_DIR, WIDGET_SELECTOR, cell_problems, count_controls, exercise_widget,
+                       open_in_lab, page_widget_failures, run_all_cells, shutdown_kernel)
 
 NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
 # Generous ceilings: by the project's rules a notebook executes in < 90 s; a cold first kernel
@@ -37,9 +38,14 @@ def test_notebook_in_jupyterlab(notebook, lab_server, page, artifacts):
         assert not problems, f"{notebook}:\n" + "\n".join(problems)
 
         widgets = page.locator(f".jp-Notebook {WIDGET_SELECTOR}")
-        checks = [exercise_widget(page, widgets.nth(k), f"{stem} widget {k + 1}",
-                                  screenshot=artifacts / f"{stem}-widget{k + 1}.png")
-                  for k in range(widgets.count())]
+        checks = []
+        for k in range(widgets.count()):
+            widget = widgets.nth(k)
+            n = count_controls(widget)
+            for i in range(n):
+                checks.append(exercise_widget(
+                    page, widget, f"{stem} widget {k + 1} control {i + 1}", index=i, figure_only=i > 0,
+                    screenshot=artifacts / f"{stem}-widget{k + 1}.png" if i == n - 1 else None))
         problems = [f"page shows {text!r}" for text in page_widget_failures(page)]
         assert not problems, f"{notebook} after moving the widgets:\n" + "\n".join(problems)
     finally:

@@ -34,29 +34,33 @@ _STATE_JS = r"""
 }
 """
 
-# Mark the first movable control of a widget (a slider handle, else a menu, a number box, a
-# checkbox) with data-ui-control and say what it is.
+# The movable controls of a widget, in page order: for each control its first movable node (a
+# slider handle, a menu, a number box, a checkbox, a text box).  With [mark, k], mark the k-th
+# with data-ui-control and say what it is; with [null, 0], only count them.
 _MARK_CONTROL_JS = r"""
-(el, mark) => {
+(el, [mark, k]) => {
   const controls = Array.from(el.children).filter(c => !c.classList.contains('widget-output'));
   const kinds = [['slider', '.noUi-handle'], ['select', 'select'],
                  ['number', 'input[type=number]'], ['checkbox', 'input[type=checkbox]'],
                  ['text', 'input[type=text], textarea']];
-  for (const [kind, sel] of kinds) {
-    for (const c of controls) {
+  const movable = [];
+  for (const c of controls) {
+    for (const [kind, sel] of kinds) {
       const node = c.matches(sel) ? c : c.querySelector(sel);
-      if (node && !node.disabled) {
-        node.setAttribute('data-ui-control', mark);
-        const label = c.querySelector('.widget-label');
-        return {kind, label: label ? label.innerText : '',
-                now: node.getAttribute('aria-valuenow'), max: node.getAttribute('aria-valuemax'),
-                orientation: node.getAttribute('aria-orientation'),
-                options: node.options ? node.options.length : 0,
-                index: node.selectedIndex === undefined ? -1 : node.selectedIndex};
-      }
+      if (node && !node.disabled) { movable.push([kind, c, node]); break; }
     }
   }
-  return null;
+  if (mark === null) return movable.length;
+  if (k >= movable.length) return null;
+  const [kind, c, node] = movable[k];
+  el.querySelectorAll('[data-ui-control="' + mark + '"]').forEach(n => n.removeAttribute('data-ui-control'));
+  node.setAttribute('data-ui-control', mark);
+  const label = c.querySelector('.widget-label');
+  return {kind, label: label ? label.innerText : '',
+          now: node.getAttribute('aria-valuenow'), max: node.getAttribute('aria-valuemax'),
+          orientation: node.getAttribute('aria-orientation'),
+          options: node.options ? node.options.length : 0,
+          index: node.selectedIndex === undefined ? -1 : node.selectedIndex};
 }
 """
 
@@ -108,17 +112,22 @@ def _short(state: dict) -> str:
     return json.dumps({"readout": state["readout"], "images": len(state["imgs"]), "err": state["err"][-300:]})
 
 
-def move_control(page, widget, mark: str, attempt: int = 0) -> str | None:
-    """Move the widget's first control as a user would; return a description.
+def count_controls(widget) -> int:
+    """How many movable controls the widget has."""
+    return widget.evaluate(_MARK_CONTROL_JS, [None, 0])
+
+
+def move_control(page, widget, mark: str, attempt: int = 0, index: int = 0) -> str | None:
+    """Move the widget's ``index``-th control (page order) as a user would; return a description.
 
     ``attempt`` 0 is one step.  A slider can be nudged further when its readout rounds one
     step away (a fine step under a coarsely printed value): attempt 1 presses PageUp (five
     steps), attempt 2 End (the end of the range); for other controls, and past that, there is
     nothing more to try and the function returns None.
     """
-    info = widget.evaluate(_MARK_CONTROL_JS, mark)
+    info = widget.evaluate(_MARK_CONTROL_JS, [mark, index])
     if info is None:
-        raise AssertionError(f"{mark}: the widget has no control the suite can move "
+        raise AssertionError(f"{mark}: the widget has no control number {index + 1} the suite can move "
                              "(slider, dropdown, number box, checkbox or text box)")
     control = page.locator(f'[data-ui-control="{mark}"]')
     control.scroll_into_view_if_needed()
@@ -162,23 +171,28 @@ def move_control(page, widget, mark: str, attempt: int = 0) -> str | None:
 
 def exercise_widget(page, widget, where: str, screenshot: Path | None = None,
                     render_timeout_s: float = 60, update_timeout_s: float = 60,
-                    image_timeout_s: float = 20, nudge_s: float = 8) -> WidgetCheck:
-    """Move one control; require the readout line to change, then the plot image to change.
+                    image_timeout_s: float = 20, nudge_s: float = 8, index: int = 0,
+                    figure_only: bool = False) -> WidgetCheck:
+    """Move control ``index``; require the readout line to change, then the plot image to change.
 
     Waiting on the readout first (the callback prints it before it displays the figure) is
     what makes the image comparison race-free: a new readout proves the callback ran, and
     then the figure must follow within ``image_timeout_s``.  A slider whose readout has not
     changed after ``nudge_s`` is moved further (see :func:`move_control`); the last move gets
-    ``update_timeout_s``.  A dead control fails after all of them.
+    ``update_timeout_s``.  A dead control fails after all of them.  With ``figure_only`` a
+    new plot image is accepted in place of a new readout: for parameters the readout does
+    not print (e.g. the corners of a membership function), the figure is the evidence.
     """
     before = wait_rendered(page, widget, where, render_timeout_s)
     t0 = time.monotonic()
     mark = re.sub(r"[^A-Za-z0-9_-]", "_", where)
-    actions = [move_control(page, widget, mark)]
+    actions = [move_control(page, widget, mark, index=index)]
 
     def readout_changed():
         state = widget_state(widget)
         _fail_on_error(state, f"{where} after {', '.join(actions)}")
+        if figure_only and state["imgs"] and state["imgs"] != before["imgs"]:
+            return state
         return state if state["readout"] and state["readout"] != before["readout"] else None
 
     def wait_readout(timeout_s: float) -> bool:
@@ -192,7 +206,7 @@ def exercise_widget(page, widget, where: str, screenshot: Path | None = None,
     attempt, changed = 0, wait_readout(nudge_s)
     while not changed:
         attempt += 1
-        further = move_control(page, widget, mark, attempt)
+        further = move_control(page, widget, mark, attempt, index=index)
         if further is None:
             changed = wait_readout(max(update_timeout_s - nudge_s * attempt, 0))
             break

@@ -1,0 +1,128 @@
+"""What every benchmark module shares: the timer, the result row and the table.
+
+A *case* times our helper and its reference on the same inputs, in one process, with
+repeated runs, and reports min and median.  ``ratio`` is ours / reference (below 1 means
+ours is faster); a case with a target gets a verdict.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+
+def timings(fn: Callable[[], object], repeat: int = 5, number: int = 1, warmup: int = 1,
+            clock=time.perf_counter) -> list[float]:
+    """Seconds per call of ``fn()``: ``repeat`` samples, each the mean over ``number`` calls.
+
+    ``warmup`` calls run first and are not timed (imports, font and layout caches).
+    """
+    for _ in range(warmup):
+        fn()
+    out = []
+    for _ in range(repeat):
+        t0 = clock()
+        for _ in range(number):
+            fn()
+        out.append((clock() - t0) / number)
+    return out
+
+
+@dataclass
+class Stat:
+    """Min and median of a list of timings (seconds); ``scale`` rescales both (per step, per point)."""
+
+    samples: list[float]
+    scale: float = 1.0
+
+    @property
+    def min(self) -> float:
+        return min(self.samples) * self.scale
+
+    @property
+    def median(self) -> float:
+        return statistics.median(self.samples) * self.scale
+
+
+def measure(fn, repeat=5, number=1, warmup=1, scale=1.0) -> Stat:
+    """:func:`timings` wrapped in a :class:`Stat`."""
+    return Stat(timings(fn, repeat=repeat, number=number, warmup=warmup), scale)
+
+
+@dataclass
+class Case:
+    """One row of the results table.
+
+    ``target`` is ``None`` (report only), ``("ratio<=", x)`` (ours / reference at most x, on
+    medians), ``("ratio<", x)`` (strictly below, e.g. "faster than"), or ``("seconds<=", x)``
+    (our median at most x seconds).
+    """
+
+    group: str
+    name: str
+    ours: Stat
+    reference: Stat | None = None
+    reference_name: str = ""
+    target: tuple[str, float] | None = None
+    unit: str = "s"          # how the times are per: "s" per call, or e.g. "s/step"
+    note: str = ""
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def ratio(self) -> float | None:
+        if self.reference is None:
+            return None
+        return self.ours.median / self.reference.median
+
+    @property
+    def verdict(self) -> str:
+        if self.target is None:
+            return "report"
+        kind, x = self.target
+        if kind == "ratio<=":
+            return "met" if self.ratio is not None and self.ratio <= x else "MISSED"
+        if kind == "ratio<":
+            return "met" if self.ratio is not None and self.ratio < x else "MISSED"
+        if kind == "seconds<=":
+            return "met" if self.ours.median <= x else "MISSED"
+        raise ValueError(f"target: unknown kind {kind!r}")
+
+    def target_text(self) -> str:
+        if self.target is None:
+            return "-"
+        kind, x = self.target
+        if kind == "ratio<=":
+            return f"ratio <= {x:g}" if x >= 1 else f">= {1 / x:g}x faster"
+        if kind == "ratio<":
+            return "faster" if x == 1 else f"ratio < {x:g}"
+        return f"<= {fmt_time(x)}"
+
+
+def fmt_time(t: float | None) -> str:
+    """Seconds as a short human-readable string (ns, us, ms or s)."""
+    if t is None:
+        return "-"
+    for unit, f in (("s", 1.0), ("ms", 1e-3), ("us", 1e-6), ("ns", 1e-9)):
+        if t >= f:
+            return f"{t / f:.3g} {unit}"
+    return f"{t / 1e-9:.3g} ns"
+
+
+def fmt_stat(s: Stat | None) -> str:
+    return "-" if s is None else f"{fmt_time(s.min)} / {fmt_time(s.median)}"
+
+
+def markdown_table(cases: list[Case]) -> str:
+    """The results table: case | ours | reference | ratio | target | verdict (min / median)."""
+    lines = ["| case | ours (min / median) | reference (min / median) | ratio | target | verdict |",
+             "|---|---|---|---|---|---|"]
+    for c in cases:
+        ref = fmt_stat(c.reference)
+        if c.reference is not None and c.reference_name:
+            ref = f"{c.reference_name}: {ref}"
+        ratio = "-" if c.ratio is None else f"{c.ratio:.3g}"
+        name = c.name + (f" ({c.note})" if c.note else "")
+        lines.append(f"| {name} | {fmt_stat(c.ours)} | {ref} | {ratio} | {c.target_text()} | {c.verdict} |")
+    return "\n".join(lines)

@@ -1,0 +1,39 @@
+"""Widget callback latency: compute plus rendering the figure to PNG, as the notebook does it.
+
+For every widget of :data:`helpers.widget_catalog.WIDGETS`, :func:`helpers.widgets.redraw`
+(exactly what the ``interactive`` callback runs, minus sending the PNG to the browser) is
+timed with a warm figure pool: the first call (the widget appearing) is reported apart; then
+the sliders alternate between the defaults and the first move of the catalog, so that every
+timed redraw really has new data, and the calls *at the defaults* are the ones timed.
+Target: median <= 150 ms (issues 3-6).
+"""
+
+from __future__ import annotations
+
+import time
+
+from benchmarks.common import Case, Stat
+from helpers import plotting, widgets
+from helpers.widget_catalog import WIDGETS
+
+TARGET = 0.150
+
+
+def widget_cases(quick=False):
+    out = []
+    repeat = 1 if quick else 9
+    for spec in WIDGETS:
+        view = spec.view_function()
+        pool = plotting.FigurePool()
+        t0 = time.perf_counter()
+        widgets.redraw(view, pool)
+        first = time.perf_counter() - t0
+        samples = []
+        for _ in range(repeat):
+            widgets.redraw(view, pool, **spec.moves[0])
+            t0 = time.perf_counter()
+            widgets.redraw(view, pool)
+            samples.append(time.perf_counter() - t0)
+        out.append(Case("widgets", f"{spec.name} callback at defaults", Stat(samples), target=("seconds<=", TARGET),
+                        note=f"{spec.notebook}; first draw {first * 1e3:.0f} ms"))
+    return out
