@@ -143,6 +143,7 @@ def fuzzy_cases(quick=False):
     F, A = np.meshgrid(np.linspace(0, 0.5, n_grid), np.linspace(0, 10, n_grid))
     ours = measure(lambda: gensurf(fis, n_grid), _rep(quick))
     sim = _skfuzzy_vibration(101)
+    sim.cache = False      # its default cache would answer repeated timing runs without computing
     idx = np.random.default_rng(0).choice(F.size, n_point, replace=False)
 
     def point_by_point():
@@ -154,6 +155,7 @@ def fuzzy_cases(quick=False):
     # per-point cost is constant: time n_point points, scale to the whole grid
     pbp = measure(point_by_point, 1 if quick else 3, scale=F.size / n_point)
     sim_arr = _skfuzzy_vibration(101)
+    sim_arr.cache = False
 
     def array_mode():
         sim_arr.input["torque_frequency"] = F.ravel()

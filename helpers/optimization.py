@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .plotting import new_figure
+from .plotting import fixed_figure, new_figure
 from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar
 from .widgets import ViewResult, float_slider, interactive_view
 
@@ -446,11 +446,8 @@ def surface_figure(Q, S, *, half_width: float = 3.0, num: int = 31):
     center = cp.u_star if cp.u_star is not None and np.all(np.abs(cp.u_star) < 50) else np.zeros(2)
     U1, U2 = _grid(center, half_width, num)
     Lg = quadratic_cost(np.stack([U1, U2], axis=-1), Q, S)
-    fig = new_figure(figsize=(11.0, 4.6))[0]
-    fig.clear()
-    fig.set_layout_engine(None)  # fixed layout: renders in half the time (widget budget)
-    fig.subplots_adjust(left=0.07, right=0.97, bottom=0.12, top=0.9, wspace=0.15)
-    ax = fig.add_subplot(1, 2, 1)
+    fig, (ax, ax3) = fixed_figure(1, 2, figsize=(11.0, 4.6), left=0.07, right=0.97, bottom=0.12, top=0.9,
+                                  wspace=0.15, projections=(None, "3d"))
     cs = ax.contour(U1, U2, Lg, levels=15, cmap="viridis")
     fig.colorbar(cs, ax=ax, label="L(u)", shrink=0.85, ticks=cs.levels[::3])
     if cp.u_star is not None:
@@ -460,7 +457,6 @@ def surface_figure(Q, S, *, half_width: float = 3.0, num: int = 31):
     ax.set_ylabel("$u_2$")
     ax.set_aspect("equal")
     ax.set_title(f"contours of L(u): {cp.verdict}")
-    ax3 = fig.add_subplot(1, 2, 2, projection="3d")
     ax3.plot_surface(U1, U2, Lg, cmap="viridis", alpha=0.8, linewidth=0, rstride=1, cstride=1)
     if cp.u_star is not None:
         ax3.scatter([cp.u_star[0]], [cp.u_star[1]], [cp.L_star], color="red", s=60, depthshade=False)

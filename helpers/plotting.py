@@ -36,7 +36,7 @@ _POOL: contextvars.ContextVar["FigurePool | None"] = contextvars.ContextVar("fig
 
 
 def new_figure(nrows: int = 1, ncols: int = 1, *, figsize=(8.0, 4.5), layout="constrained", dpi: int = 100,
-               **subplot_kw):
+               projections=None, **subplot_kw):
     """A ``Figure`` and its axes (``fig, ax`` or ``fig, axes``), constrained layout by default.
 
     Parameters
@@ -50,20 +50,32 @@ def new_figure(nrows: int = 1, ncols: int = 1, *, figsize=(8.0, 4.5), layout="co
         draw per render instead of a layout pass plus a draw; see :func:`fixed_figure`).
     dpi : int
         Resolution of the figure (and of the PNG a widget shows).
+    projections : sequence of str or None, optional
+        One projection per subplot in row-major order (e.g. ``(None, "3d")``): the axes are
+        then made one by one with ``Figure.add_subplot`` on a grid that takes ``gridspec_kw``,
+        and returned as a list.
     **subplot_kw
         Passed to ``Figure.subplots`` (e.g. ``sharex=True``, ``gridspec_kw=...``).
     """
     import matplotlib as mpl
 
     pool = _POOL.get()
-    key = (nrows, ncols, tuple(float(v) for v in figsize), layout, dpi, repr(sorted(subplot_kw.items())))
+    key = (nrows, ncols, tuple(float(v) for v in figsize), layout, dpi, projections,
+           repr(sorted(subplot_kw.items())))
     if pool is not None:
         hit = pool.take(key)
         if hit is not None:
             return hit
     with mpl.rc_context(STYLE):
         fig = Figure(figsize=figsize, layout=layout, dpi=dpi)
-        axes = fig.subplots(nrows, ncols, **subplot_kw)
+        if projections is None:
+            axes = fig.subplots(nrows, ncols, **subplot_kw)
+        else:
+            if len(projections) != nrows * ncols:
+                raise ValueError(f"projections: need {nrows * ncols} entries, got {len(projections)}")
+            grid = fig.add_gridspec(nrows, ncols, **subplot_kw.pop("gridspec_kw", {}))
+            axes = [fig.add_subplot(grid[k // ncols, k % ncols], projection=p, **subplot_kw)
+                    for k, p in enumerate(projections)]
     if pool is not None:
         pool.store(key, fig, axes)
     return fig, axes
@@ -180,9 +192,11 @@ def _axes_state(ax):
         "position": ax.get_position(original=True).frozen(),
         "active_position": ax.get_position(original=False).frozen(),
         "anchor": ax.get_anchor(), "aspect": ax.get_aspect(), "adjustable": ax.get_adjustable(),
-        "box_aspect": ax.get_box_aspect(), "margins": ax.margins(), "axison": ax.axison,
+        "box_aspect": ax.get_box_aspect(), "margins": ax.margins(),
+        "axison": getattr(ax, "_axis3don", ax.axison),      # 3-D axes keep their own switch
         "xlim": ax.get_xlim(), "ylim": ax.get_ylim(), "facecolor": ax.get_facecolor(),
         "spines": {k: s.get_visible() for k, s in ax.spines.items()},
+        "subplotspec": ax.get_subplotspec(),   # colorbar(use_gridspec=True) replaces it
     }
     for name in ("xaxis", "yaxis"):
         axis = getattr(ax, name)
@@ -231,6 +245,8 @@ def _restore(fig, snapshot):
             axis.set_label_position(label_pos)
             axis.set_visible(visible)
         ax.grid(False, which="both")
+        if s["subplotspec"] is not None:
+            ax.set_subplotspec(s["subplotspec"])
         ax.set_position(s["position"], which="original")
         ax.set_position(s["active_position"], which="active")
         ax.set_anchor(s["anchor"])
