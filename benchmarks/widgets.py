@@ -4,7 +4,8 @@ For every widget of :data:`helpers.widget_catalog.WIDGETS`, :func:`helpers.widge
 (exactly what the ``interactive`` callback runs, minus sending the PNG to the browser) is
 timed with a warm figure pool: the first call (the widget appearing) is reported apart; then
 the sliders alternate between the defaults and the first move of the catalog, so that every
-timed redraw really has new data, and the calls *at the defaults* are the ones timed.
+timed redraw really has new data, and the calls *at the defaults* are the ones timed (15 per
+widget, the widgets in turn).
 Target: median <= 150 ms (issues 3-6).
 """
 
@@ -20,20 +21,22 @@ TARGET = 0.150
 
 
 def widget_cases(quick=False):
-    out = []
-    repeat = 1 if quick else 9
+    """One case per widget; the widgets take turns (round robin), so that a burst of load on
+    the machine spreads over all of them instead of spoiling one widget's whole sample."""
+    repeat = 1 if quick else 15
+    runs = []
     for spec in WIDGETS:
         view = spec.view_function()
         pool = plotting.FigurePool()
         t0 = time.perf_counter()
         widgets.redraw(view, pool)
-        first = time.perf_counter() - t0
-        samples = []
-        for _ in range(repeat):
+        runs.append((spec, view, pool, time.perf_counter() - t0, []))
+    for _ in range(repeat):
+        for spec, view, pool, _first, samples in runs:
             widgets.redraw(view, pool, **spec.moves[0])
             t0 = time.perf_counter()
             widgets.redraw(view, pool)
             samples.append(time.perf_counter() - t0)
-        out.append(Case("widgets", f"{spec.name} callback at defaults", Stat(samples), target=("seconds<=", TARGET),
-                        note=f"{spec.notebook}; first draw {first * 1e3:.0f} ms"))
-    return out
+    return [Case("widgets", f"{spec.name} callback at defaults", Stat(samples), target=("seconds<=", TARGET),
+                 note=f"{spec.notebook}; first draw {first * 1e3:.0f} ms")
+            for spec, _view, _pool, first, samples in runs]

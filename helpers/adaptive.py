@@ -213,12 +213,19 @@ def mras_mit(gamma: float, *, t_end: float = 100.0, h: float = 0.02, amplitude: 
         rate = abs(a + b * s[3]) + am + sqrt(gamma * abs(b) * (s[4] ** 2 + s[5] ** 2))
         n_sub = max(1, ceil(h * rate / 0.5))
         dt = h / n_sub
-        for _ in range(n_sub):
-            k1 = rhs(*s, c)
-            k2 = rhs(*[si + 0.5 * dt * ki for si, ki in zip(s, k1)], c)
-            k3 = rhs(*[si + 0.5 * dt * ki for si, ki in zip(s, k2)], c)
-            k4 = rhs(*[si + dt * ki for si, ki in zip(s, k3)], c)
-            s = [si + dt / 6.0 * (p1 + 2 * p2 + 2 * p3 + p4) for si, p1, p2, p3, p4 in zip(s, k1, k2, k3, k4)]
+        hd, d6 = 0.5 * dt, dt / 6.0
+        for _ in range(n_sub):   # classical RK4, written out (the widget redraws 5000 steps per call)
+            s0, s1, s2, s3, s4, s5 = s
+            a0, a1, a2, a3, a4, a5 = rhs(s0, s1, s2, s3, s4, s5, c)
+            b0, b1, b2, b3, b4, b5 = rhs(s0 + hd * a0, s1 + hd * a1, s2 + hd * a2, s3 + hd * a3,
+                                         s4 + hd * a4, s5 + hd * a5, c)
+            c0, c1, c2, c3, c4, c5 = rhs(s0 + hd * b0, s1 + hd * b1, s2 + hd * b2, s3 + hd * b3,
+                                         s4 + hd * b4, s5 + hd * b5, c)
+            e0, e1, e2, e3, e4, e5 = rhs(s0 + dt * c0, s1 + dt * c1, s2 + dt * c2, s3 + dt * c3,
+                                         s4 + dt * c4, s5 + dt * c5, c)
+            s = [s0 + d6 * (a0 + 2 * b0 + 2 * c0 + e0), s1 + d6 * (a1 + 2 * b1 + 2 * c1 + e1),
+                 s2 + d6 * (a2 + 2 * b2 + 2 * c2 + e2), s3 + d6 * (a3 + 2 * b3 + 2 * c3 + e3),
+                 s4 + d6 * (a4 + 2 * b4 + 2 * c4 + e4), s5 + d6 * (a5 + 2 * b5 + 2 * c5 + e5)]
     return MRASResult(t, uc, Y, YM, U, TH, np.array([bm / b, (am - a) / b]), status)
 
 

@@ -457,7 +457,8 @@ def surface_figure(Q, S, *, half_width: float = 3.0, num: int = 31):
     ax.set_ylabel("$u_2$")
     ax.set_aspect("equal")
     ax.set_title(f"contours of L(u): {cp.verdict}")
-    ax3.plot_surface(U1, U2, Lg, cmap="viridis", alpha=0.8, linewidth=0, rstride=1, cstride=1)
+    # every second grid line: 225 facets instead of 900 (the 3-D sort is most of the redraw)
+    ax3.plot_surface(U1, U2, Lg, cmap="viridis", alpha=0.8, linewidth=0, rstride=2, cstride=2)
     if cp.u_star is not None:
         ax3.scatter([cp.u_star[0]], [cp.u_star[1]], [cp.L_star], color="red", s=60, depthshade=False)
     ax3.set_xlabel("$u_1$")
