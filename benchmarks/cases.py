@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import Case, measure
+from benchmarks.common import Case, measure, measure_pair
 from helpers import fuzzy as fz
 from helpers import identification as idf
 from helpers import kalman as km
@@ -62,9 +62,9 @@ def kf_cases(quick=False):
 
         assert np.allclose(ours(), theirs(), atol=1e-8), "KF: ours and filterpy disagree"
         label = "CV plane, n=4, m=2" if planar else "CV line, n=2, m=1"
-        out.append(Case("10 estimation", f"KF step, {label}", measure(ours, _rep(quick), scale=1 / n_steps),
-                        measure(theirs, _rep(quick), scale=1 / n_steps), "filterpy", ("ratio<=", 1.0),
-                        unit="s/step", note=f"{n_steps} steps, predict + update"))
+        a, b = measure_pair(ours, theirs, _rep(quick, 15), scale=1 / n_steps)
+        out.append(Case("10 estimation", f"KF step, {label}", a, b, "filterpy", ("ratio<=", 1.0),
+                        unit="s/step", note=f"{n_steps} steps, predict + update; timed in alternation"))
     return out
 
 
@@ -124,9 +124,9 @@ def ukf_cases(quick=False):
         return f.x
 
     assert np.allclose(ours(), theirs(), atol=1e-8), "UKF: ours and filterpy disagree"
-    return [Case("10 estimation", "UKF step, 3-state additive model", measure(ours, _rep(quick), scale=1 / n_steps),
-                 measure(theirs, _rep(quick), scale=1 / n_steps), "filterpy", ("ratio<", 1.0), unit="s/step",
-                 note=f"{n_steps} steps, alpha=0.3 beta=2 kappa=0")]
+    a, b = measure_pair(ours, theirs, _rep(quick, 11), scale=1 / n_steps)
+    return [Case("10 estimation", "UKF step, 3-state additive model", a, b, "filterpy", ("ratio<", 1.0), unit="s/step",
+                 note=f"{n_steps} steps, alpha=0.3 beta=2 kappa=0; timed in alternation")]
 
 
 # --- chapter 12: the vibration FIS surface against scikit-fuzzy --------------------------------

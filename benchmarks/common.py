@@ -51,6 +51,19 @@ def measure(fn, repeat=5, number=1, warmup=1, scale=1.0) -> Stat:
     return Stat(timings(fn, repeat=repeat, number=number, warmup=warmup), scale)
 
 
+def measure_pair(fa, fb, repeat=5, number=1, warmup=1, scale=1.0) -> tuple[Stat, Stat]:
+    """Time ``fa`` and ``fb`` in alternation (a, b, a, b, ...): a burst of load on the machine
+    then hits both sides of a ratio alike, instead of one of them."""
+    for _ in range(warmup):
+        fa()
+        fb()
+    sa, sb = [], []
+    for _ in range(repeat):
+        sa += timings(fa, 1, number, warmup=0)
+        sb += timings(fb, 1, number, warmup=0)
+    return Stat(sa, scale), Stat(sb, scale)
+
+
 @dataclass
 class Case:
     """One row of the results table.
