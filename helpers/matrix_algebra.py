@@ -824,7 +824,7 @@ def identity_figure(results, *, title: str = ""):
     ax.set_yticks(y)
     ax.tick_params(axis="y", labelleft=False)
     for yi, r in zip(y, results):
-        ax.text(-0.008, yi, f"{r.section}  {r.statement}", transform=ax.get_yaxis_transform(), ha="right",
+        ax.text(-0.016, yi, f"{r.section}  {r.statement}", transform=ax.get_yaxis_transform(), ha="right",
                 va="center", fontsize=8)
     ax.set_ylim(-0.7, len(results) - 0.3)
     ax.set_xlim(lo, 0)
