@@ -272,8 +272,36 @@ def _rls_step(theta, P, phi, eps, lam, gain_phi=None):
     return theta + K * eps, 0.5 * (P + P.T)
 
 
+def _rls_step_directional(theta, P, phi, eps, lam):
+    """One RLS update with **directional** forgetting: only the information along ``phi`` is discounted.
+
+    Forgetting step: the variance of ``phi^T theta`` is divided by ``lam`` and every direction
+    ``d`` with ``d^T P phi = 0`` keeps its variance, ``P_bar = P + (1 - lam)/lam P phi phi^T P / r``
+    with ``r = phi^T P phi``; then the ordinary update (``lam = 1``) with ``P_bar``.  In closed form::
+
+        K(k)     = P phi / (lam + r)                   (the gain of exponential forgetting)
+        P(k)     = P - (r + lam - 1) / (r (lam + r)) P phi phi^T P
+
+    i.e. ``P(k) = P - P phi phi^T P / (1/e + r)`` with ``e = 1 - (1 - lam)/r``, the
+    directional forgetting of Hägglund (1983) and Kulhavý (1987).  Unexcited directions are
+    left alone, so ``P`` cannot wind up; along a constantly repeated ``phi``, ``r`` tends to
+    ``1 - lam``.  With ``lam = 1`` it is plain RLS.  ``phi = 0`` changes nothing.
+    """
+    Pphi = P @ phi
+    r = float(phi @ Pphi)
+    if r <= 0.0:
+        return theta, P
+    K = Pphi / (lam + r)
+    P = P - np.outer(Pphi, Pphi) * ((r + lam - 1.0) / (r * (lam + r)))
+    return theta + K * eps, 0.5 * (P + P.T)
+
+
+#: The forgetting schemes of :func:`rls`.
+FORGETTING = ("exponential", "directional")
+
+
 def rls(Phi, y, *, lam: float = 1.0, theta0=None, P0=None, p0: float = 1e4,
-        trace_P: float | None = None, store_P: bool = True) -> RLSResult:
+        trace_P: float | None = None, store_P: bool = True, forgetting: str = "exponential") -> RLSResult:
     """Recursive least squares with exponential forgetting, (7.18)/(7.19)/(7.20).
 
     For each sample ``k``::
@@ -300,6 +328,11 @@ def rls(Phi, y, *, lam: float = 1.0, theta0=None, P0=None, p0: float = 1e4,
     store_P : bool
         Keep ``P(k)`` for every ``k`` (``N n^2`` floats).  With ``False`` only the final ``P``
         is kept (``RLSResult.P`` has shape ``(1, n, n)``); ``trace_P`` is always recorded.
+    forgetting : {"exponential", "directional"}
+        ``"exponential"``: the update above, all of ``P`` divided by ``lam`` (7.20).
+        ``"directional"``: only the information along ``phi(k)`` is forgotten
+        (:func:`_rls_step_directional`), the second remedy against wind-up: no bound to
+        choose, and directions the data stop exciting keep their covariance.
 
     Returns
     -------
@@ -321,6 +354,9 @@ def rls(Phi, y, *, lam: float = 1.0, theta0=None, P0=None, p0: float = 1e4,
     Phi, y = _regression_data(Phi, y)
     N, n = Phi.shape
     lam = check_lambda(lam)
+    if forgetting not in FORGETTING:
+        raise ValueError(f"forgetting: must be one of {FORGETTING}, got {forgetting!r}")
+    step = _rls_step_directional if forgetting == "directional" else _rls_step
     theta = _initial_theta(theta0, n)
     if P0 is None:
         P = check_scalar("p0", p0, low=0.0, low_open=True) * np.eye(n)
@@ -336,7 +372,7 @@ def rls(Phi, y, *, lam: float = 1.0, theta0=None, P0=None, p0: float = 1e4,
         for k in range(N):
             phi = Phi[k]
             eps = y[k] - phi @ theta
-            theta, P = _rls_step(theta, P, phi, eps, lam)
+            theta, P = step(theta, P, phi, eps, lam)
             if trace_P is not None:
                 tr = np.trace(P)
                 if tr > trace_P:

@@ -252,6 +252,54 @@ def test_windup_and_constant_trace_remedy():
     assert err_fixed < 2 * err_plain
 
 
+def test_windup_directional_forgetting_remedy():
+    """Directional forgetting forgets only along phi(k): no wind-up, no bound to choose."""
+    Phi, y, theta = idf.tracking_problem(poor_excitation_from=200)
+    plain = idf.rls(Phi, y, lam=0.95, p0=100.0)
+    dirf = idf.rls(Phi, y, lam=0.95, p0=100.0, forgetting="directional")
+    d, e = np.array([1.0, -1.0]) / np.sqrt(2), np.array([1.0, 1.0])
+    # the unexcited direction keeps its covariance (it does not grow); plain forgetting's explodes
+    assert d @ dirf.P[-1] @ d <= 1.01 * (d @ dirf.P[199] @ d) and d @ plain.P[-1] @ d > 1e3
+    assert dirf.trace_P[200:].max() <= dirf.trace_P[199] * 1.01
+    # along the constantly repeated phi = [1, 1] the variance settles at 1 - lam
+    assert abs(e @ dirf.P[-1] @ e - (1 - 0.95)) < 1e-6
+    # and it stays positive definite over the 16 000-sample run that overflows plain forgetting
+    Phi_l, y_l, _ = idf.tracking_problem(N=16000, poor_excitation_from=200)
+    long = idf.rls(Phi_l, y_l, lam=0.95, p0=100.0, forgetting="directional", store_P=False)
+    assert np.all(np.isfinite(long.theta)) and np.linalg.eigvalsh(long.P[0]).min() > 0
+
+
+def test_directional_forgetting_tracks_and_reduces_to_rls():
+    Phi, y, theta = idf.tracking_problem()
+    err = {}
+    for name, lam, f in (("none", 1.0, "exponential"), ("exp", 0.95, "exponential"), ("dir", 0.95, "directional")):
+        res = idf.rls(Phi, y, lam=lam, p0=100.0, forgetting=f)
+        err[name] = np.linalg.norm(res.theta - theta, axis=1)[len(Phi) // 2 + 20:].mean()
+    # after the parameter jump: it forgets less than exponential forgetting, but tracks
+    assert err["exp"] < err["dir"] < 0.5 * err["none"]
+    a = idf.rls(Phi, y, lam=1.0, forgetting="directional")
+    b = idf.rls(Phi, y, lam=1.0)
+    assert np.allclose(a.theta, b.theta, atol=1e-12) and np.allclose(a.P, b.P, atol=1e-12)
+    with pytest.raises(ValueError, match="^forgetting: must be one of"):
+        idf.rls(Phi, y, forgetting="sliding")
+
+
+def test_directional_step_matches_its_two_stage_definition(rng):
+    """Closed form = forgetting P_bar = P + (1-lam)/lam P phi phi^T P / r, then the lam = 1 update."""
+    A = rng.standard_normal((4, 4))
+    P = A @ A.T + np.eye(4)
+    phi, theta, eps, lam = rng.standard_normal(4), rng.standard_normal(4), 0.7, 0.9
+    r = phi @ P @ phi
+    P_bar = P + (1 - lam) / lam * np.outer(P @ phi, P @ phi) / r
+    th_ref, P_ref = idf._rls_step(theta, P_bar, phi, eps, 1.0)
+    th, P_new = idf._rls_step_directional(theta, P, phi, eps, lam)
+    assert np.allclose(th, th_ref, atol=1e-12) and np.allclose(P_new, P_ref, atol=1e-12)
+    # directions uncorrelated with phi^T theta keep their variance
+    d = np.linalg.solve(P, rng.standard_normal(4))
+    d -= (d @ P @ phi) / r * phi
+    assert abs(d @ P_bar @ d - d @ P @ d) < 1e-10
+
+
 def _jump_problem(seed, N=600, jump=300):
     rng = np.random.default_rng(seed)
     Phi = np.column_stack([rng.standard_normal(N), np.ones(N)])
