@@ -806,8 +806,8 @@ def tracking_figure(run: TrackingRun, *, title: str = ""):
         ax.bar(j, v, color="tab:green" if ok else "tab:red", width=0.5)
         ax.plot([j - 0.35, j + 0.35, np.nan, j - 0.35, j + 0.35], [b[0], b[0], np.nan, b[1], b[1]], "k--", lw=1,
                 label="95% band" if j == 0 else None)
-        ax.text(j, v, f"{v:.2f}", ha="center", va="bottom", fontsize=11)
-    ax.set_xticks([0, 1], names)
+    # the values go under the bars (in the tick labels): above a bar they could sit on a band line
+    ax.set_xticks([0, 1], [f"{name}\n= {v:.2f}" for name, v in zip(names, values)])
     ax.set_ylabel("time average / dof")
     ax.set_title(f"consistency (steps 10-{len(run.t) - 1}): {run.verdict}")
     ax.axhline(1.0, color="gray", lw=0.6)
