@@ -37,7 +37,7 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 
-from .plotting import fast_axes, new_figure
+from .plotting import fast_axes, fixed_figure, new_figure
 from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar
 from .widgets import ViewResult, interactive_view, log_slider
 
@@ -945,10 +945,7 @@ X0_WIDGET = np.array([1.0, 0.0])
 
 
 def _response_figure(t, x, u, poles, *, discrete: bool, title: str):
-    fig, axes = new_figure(1, 3, figsize=(12.0, 3.8))
-    # a fixed layout renders in half the time of constrained layout (widget budget 150 ms)
-    fig.set_layout_engine(None)
-    fig.subplots_adjust(left=0.075, right=0.985, bottom=0.14, top=0.83, wspace=0.32)
+    fig, axes = fixed_figure(1, 3, figsize=(12.0, 3.8), left=0.075, right=0.985, bottom=0.14, top=0.83, wspace=0.32)
     ax = axes[0]
     ax.plot(t, x[:, 0], lw=2, label="position $x_1$ (m)")
     ax.plot(t, x[:, 1], lw=2, label="velocity $x_2$ (m/s)")

@@ -22,8 +22,12 @@ import contextvars
 import io
 from collections import OrderedDict
 
+import matplotlib as mpl
+import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import AutoLocator, MaxNLocator
+from PIL import Image
 
 #: Font sizes chosen to stay readable on a classroom projector.
 STYLE = {"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "legend.fontsize": 9}
@@ -57,9 +61,8 @@ def new_figure(nrows: int = 1, ncols: int = 1, *, figsize=(8.0, 4.5), layout="co
     **subplot_kw
         Passed to ``Figure.subplots`` (e.g. ``sharex=True``, ``gridspec_kw=...``).
     """
-    import matplotlib as mpl
-
     pool = _POOL.get()
+    projections = None if projections is None else tuple(projections)      # hashable pool key
     key = (nrows, ncols, tuple(float(v) for v in figsize), layout, dpi, projections,
            repr(sorted(subplot_kw.items())))
     if pool is not None:
@@ -102,9 +105,6 @@ def fast_axes(axes, nbins: int = 5):
     each draw to place each title; an explicit ``y`` switches that off.  Axes with fixed
     ticks (``set_xticks``) keep them.
     """
-    import numpy as np
-    from matplotlib.ticker import AutoLocator, MaxNLocator
-
     for ax in np.ravel(axes):
         for axis in (ax.xaxis, ax.yaxis):
             if isinstance(axis.get_major_locator(), AutoLocator):
@@ -177,9 +177,6 @@ def render_png(fig: Figure, compress_level: int = 1) -> bytes:
     """
     if not 0 <= compress_level <= 9:
         raise ValueError(f"compress_level: must be in 0..9, got {compress_level}")
-    import matplotlib as mpl
-    from PIL import Image
-
     canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
     with mpl.rc_context(WIDGET_RC):
         canvas.draw()
@@ -258,7 +255,10 @@ def _restore(fig, snapshot):
         ax.set_aspect(s["aspect"], adjustable=s["adjustable"])
         ax.set_box_aspect(s["box_aspect"])
         ax.margins(*s["margins"])
-        ax.set_axis_on() if s["axison"] else ax.set_axis_off()
+        if s["axison"]:
+            ax.set_axis_on()
+        else:
+            ax.set_axis_off()
         ax.set_facecolor(s["facecolor"])
         for k, visible in s["spines"].items():
             ax.spines[k].set_visible(visible)
