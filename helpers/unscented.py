@@ -661,7 +661,7 @@ def ut_comparison(alpha=1.0, beta=2.0, kappa=0.0, mu=UT_MU, P=UT_P, seed=0, n_mc
 
 def ut_figure(c: UTComparison):
     """Input plane with sigma points, output plane with UT vs Monte Carlo ellipses, and the weights."""
-    fig, axes = fixed_figure(1, 3, figsize=(13.0, 4.4), left=0.055, right=0.99, bottom=0.12, top=0.92, wspace=0.3,
+    fig, axes = fixed_figure(1, 3, figsize=(13.0, 4.4), left=0.065, right=0.99, bottom=0.12, top=0.92, wspace=0.3,
                              width_ratios=[1, 1.25, 0.9])
     ax = axes[0]
     if c.X is not None:
