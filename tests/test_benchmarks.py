@@ -22,7 +22,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
-from benchmarks import scaling, yardstick  # noqa: E402
+from benchmarks import longruns, scaling, yardstick  # noqa: E402
 from benchmarks.common import Case, Stat  # noqa: E402
 
 
@@ -43,12 +43,13 @@ def test_quick_benchmark_runs_and_writes_the_table(tmp_path):
     for needle in ("KF step", "UKF step, 3-state", "UKF step, n=10", "vibration FIS surface", "DARE", "CARE",
                    "finite-horizon LQR", "RLS update per sample", "callback at defaults", "first draw",
                    "tiny.ipynb under nbval", "## Yardstick", "## Scaling", "- BLAS:", "- machine:",
-                   "(ref. machine)"):
+                   "(ref. machine)", "## Long runs (issue 20)"):
         assert needle in text, needle
     from helpers.manifest import all_widgets
 
     assert all(f"{c.notebook}.{w.name} callback at defaults" in text for c, w in all_widgets())
     assert "targets met" in proc.stdout
+    assert "long runs met the target.**" in text and "MISSED |" not in text.split("## Long runs")[1]
     # every bench_<topic>.py module is wired in and ran
     for p in sorted((ROOT / "tests" / "benchmarks").glob("bench_*.py")):
         assert f"running benchmarks.{p.stem}.cases" in proc.stdout, p.stem
@@ -83,3 +84,13 @@ def test_two_term_fit_finds_the_asymptotic_exponent_under_a_fixed_cost():
     # where the asymptotic term is still small at the largest size, no verdict is guessed
     flat = 1e-3 + 1e-9 * sizes ** 2
     assert scaling._status(scaling.fit_two_term(sizes, flat), 2.0) == "inconclusive"
+
+
+def test_a_long_run_that_hands_back_an_indefinite_matrix_silently_is_missed():
+    bad = np.stack([np.eye(2), np.diag([1.0, -1.0])])
+    assert longruns._row("P", "p", 2, bad, None, [], 0.0, stack=bad)["verdict"] == "MISSED"
+    assert longruns._row("P", "p", 2, bad, None, ["P: ... at step 1"], 0.0, stack=bad)["verdict"] == "met"
+    assert longruns._row("P", "p", 2, None, "P: refused at step 1", [], 0.0)["verdict"] == "met"
+    inf = np.stack([np.eye(2), np.full((2, 2), np.inf)])
+    assert longruns._row("P", "p", 2, inf, None, [], 0.0, stack=inf)["verdict"] == "MISSED"
+    assert longruns._row("P", "p", 2, (None, -1e-3, 0.0), None, [], 0.0, min_eig=-1e-3)["verdict"] == "MISSED"

@@ -27,7 +27,7 @@ import sys
 import time
 from pathlib import Path
 
-from benchmarks import cases, notebooks, widgets, yardstick
+from benchmarks import cases, longruns, notebooks, widgets, yardstick
 from benchmarks.common import fmt_time, markdown_table
 
 HERE = Path(__file__).resolve().parent
@@ -136,6 +136,7 @@ def main(argv=None):
                     help="time this notebook instead of the manifest's (repeatable; the unit test passes a "
                          "one-cell notebook, so that no chapter notebook runs twice in `make test`)")
     ap.add_argument("--no-scaling", action="store_true", help="skip the scaling study")
+    ap.add_argument("--no-longruns", action="store_true", help="skip the 10^5-step long runs (benchmarks.longruns)")
     ap.add_argument("--only", help="comma-separated: run only these blocks (names as printed, e.g. "
                                    "ukf_cases,widget_cases,bench_mpc)")
     args = ap.parse_args(argv)
@@ -167,6 +168,9 @@ def main(argv=None):
         from benchmarks import scaling
 
         scal = _timed("scaling", lambda: scaling.run_scaling(quick=args.quick))
+    long_rows = None
+    if not args.no_longruns and wanted("longruns"):
+        long_rows = _timed("longruns", lambda: longruns.run_long(quick=args.quick))
     ys.sample(k)
     load_end = os.getloadavg()
     elapsed = time.perf_counter() - t_start
@@ -180,9 +184,14 @@ def main(argv=None):
     print()
     if scal is not None:
         print(scaling.scaling_markdown(scal))
+    long_md = longruns.longruns_markdown(long_rows) if long_rows else None
+    if long_md:
+        print(long_md)
+    long_missed = [r for r in long_rows or [] if r["verdict"] == "MISSED"]
     print(f"\n{len(rows)} cases, {met} targets met, {len(missed)} missed"
           f"{': ' + '; '.join(c.name for c in missed) if missed else ''} ({elapsed:.0f} s); yardstick median "
-          f"{fmt_time(ys.median)} over {len(ys.samples)} samples")
+          f"{fmt_time(ys.median)} over {len(ys.samples)} samples"
+          + (f"; long runs: {len(long_rows) - len(long_missed)} of {len(long_rows)} met" if long_rows else ""))
     if out != "-":
         path = Path(out)
         if not args.quick and scal is not None:
@@ -197,7 +206,8 @@ def main(argv=None):
                 "## Machine", "", *info, "", *ysec, "## Cases", "", table, "",
                 f"**{met} targets met, {len(missed)} missed**"
                 + (": " + "; ".join(c.name for c in missed) if missed else "."), "",
-                *([scaling.scaling_markdown(scal), ""] if scal is not None else [])]
+                *([scaling.scaling_markdown(scal), ""] if scal is not None else []),
+                *([long_md] if long_md else [])]
         path.write_text("\n".join(text))
         print(f"wrote {path}")
     return 0
