@@ -220,3 +220,57 @@ def test_dp_and_riccati_finite_horizon_agree(seed, n, m, N):
 def test_appendix_a_identities_on_random_shapes(key, n, seed):
     result = ma.check_identity(key, n=n, seed=seed)
     assert result.ok, (key, n, seed, result.residual, result.tol)
+
+
+# --- the MPC QP (chapter 6) ------------------------------------------------------------------------------
+
+@given(seed=seeds, n=st.integers(1, 3), m=st.integers(1, 2), N=st.integers(1, 8),
+       u_lim=st.floats(0.05, 2.0), du_lim=st.one_of(st.none(), st.floats(0.05, 1.0)),
+       x_lim=st.one_of(st.none(), st.floats(0.5, 5.0)), formulation=st.sampled_from(["condensed", "sparse"]))
+def test_mpc_solution_satisfies_every_constraint_and_matches_the_other_formulation(
+        seed, n, m, N, u_lim, du_lim, x_lim, formulation):
+    """A solved MPC QP satisfies (6.1)-(6.3) at every step of the horizon, and the condensed and sparse
+    formulations give the same cost; an infeasible problem is refused with InfeasibleError (and not
+    counted). ``x(0)`` is drawn inside the state box: one outside is refused before any QP is solved."""
+    rng = _rng(seed)
+    A = rng.standard_normal((n, n)) / np.sqrt(n)
+    B = rng.standard_normal((n, m))
+    Q, R = _spd(rng, n), _spd(rng, m)
+    x0 = rng.uniform(-1.0, 1.0, n) * (1.0 if x_lim is None else min(1.0, 0.9 * x_lim))   # x(0) inside the box
+    u_prev = rng.uniform(-u_lim, u_lim, m)
+    kw = dict(u_min=-u_lim, u_max=u_lim, P_f=_spd(rng, n))
+    if du_lim is not None:
+        kw.update(du_min=-du_lim, du_max=du_lim)
+    if x_lim is not None:
+        kw.update(zip(("F", "f"), mpc.state_bounds(-x_lim * np.ones(n), x_lim * np.ones(n))))
+    try:
+        sol = mpc.LinearMPC(A, B, Q, R, N, formulation=formulation, **kw).solve(x0, u_prev=u_prev)
+    except mpc.InfeasibleError:
+        assume(False)
+    tol = 1e-6
+    assert np.all(np.abs(sol.U) <= u_lim + tol)
+    if du_lim is not None:
+        dU = np.diff(np.vstack([u_prev, sol.U]), axis=0)
+        assert np.all(np.abs(dU) <= du_lim + tol)
+    X = sol.X
+    np.testing.assert_allclose(X[1:], np.array([A @ x + B @ u for x, u in zip(X[:-1], sol.U)]), atol=1e-9)
+    if x_lim is not None:
+        assert np.all(np.abs(X[1:]) <= x_lim + tol)
+    other = "sparse" if formulation == "condensed" else "condensed"
+    sol2 = mpc.LinearMPC(A, B, Q, R, N, formulation=other, **kw).solve(x0, u_prev=u_prev)
+    assert sol2.cost == pytest.approx(sol.cost, rel=1e-6, abs=1e-9)
+
+
+@given(seed=seeds, n=st.integers(1, 3), m=st.integers(1, 2), N=st.integers(1, 10))
+def test_unconstrained_mpc_equals_dp_and_riccati(seed, n, m, N):
+    """Without constraints the batch QP, the DP recursion and the Riccati recursion give the same u(0)."""
+    rng = _rng(seed)
+    A, B = rng.standard_normal((n, n)), rng.standard_normal((n, m))
+    Q, R, Pf = _spd(rng, n), _spd(rng, m), _spd(rng, n)
+    x0 = rng.standard_normal(n)
+    sol = mpc.LinearMPC(A, B, Q, R, N, P_f=Pf).solve(x0)
+    K_dp, _ = mpc.dp_finite_lqr(A, B, Q, R, Pf, N)
+    fh = lqr.dlqr_finite(A, B, Q, R, Pf, N)
+    scale = max(1.0, np.abs(sol.u0).max(), np.abs(fh.K[0] @ x0).max())
+    np.testing.assert_allclose(sol.u0, K_dp[0] @ x0, atol=1e-6 * scale)
+    np.testing.assert_allclose(sol.u0, -fh.K[0] @ x0, atol=1e-6 * scale)
