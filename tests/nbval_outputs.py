@@ -14,10 +14,12 @@ order, a memory address -- fails here, naming the cell and the first differing l
 Two executions on the *same* machine must agree exactly. On another machine (CI) the BLAS kernels
 and SIMD paths differ and may move the last printed digit, so by default a printed number may
 differ from the committed one by one unit in its last printed digit (``0.1235`` vs ``0.1234``,
-``1.7e+16`` vs ``1.8e+16``); every other character must agree. ``NB_OUTPUTS=exact`` turns the
+``1.7e+16`` vs ``1.8e+16``), and a printed float of magnitude <= 1e-10 equals ``ROUNDOFF`` (``0.0``
+on one machine is ``3e-17`` on another); every other character must agree. ``NB_OUTPUTS=exact`` turns the
 tolerance off (``make determinism``: the check of issue 20, on the machine that executed the
-notebooks). A cell marked ``# NBVAL_IGNORE_OUTPUT`` is not compared; the few that need it say why
-in a comment beside the marker.
+notebooks). A cell marked ``# NBVAL_IGNORE_OUTPUT`` (alone on its line, as nbval requires) is not compared;
+the few that need it -- round-off studies whose every digit depends on the BLAS -- say why in the
+comment lines below the marker.
 
 A cell that displays a widget is not compared: the widget's readout is printed into its Output
 widget, which the committed notebook replaces by a placeholder line (``tests/nbtools.py``) and
@@ -36,7 +38,7 @@ import re
 import pytest
 
 try:                                            # nbval is a runtime dependency; guard for clarity
-    from nbval.plugin import IPyNbCell, coalesce_streams
+    from nbval.plugin import IPyNbCell, coalesce_streams, find_comment_markers
 except ImportError:                             # pragma: no cover - nbval is always installed
     IPyNbCell = None
 
@@ -77,12 +79,24 @@ def _unit(token: str) -> float:
     return 10.0 ** (int(exponent or 0) - decimals)
 
 
+def _roundoff(text: str) -> str:
+    """Write every printed float of magnitude <= 1e-10 (``0.0`` included) as ``ROUNDOFF``, as the
+    sanitizer does for the nonzero ones: one BLAS cancels exactly where another leaves 1e-17."""
+    def sub(m):
+        tok = m.group(0)
+        return "ROUNDOFF" if any(c in tok for c in ".eE") and abs(float(tok)) <= 1e-10 else tok
+    return NUMBER.sub(sub, text)
+
+
 def same_text(a: str, b: str, tolerant: bool) -> bool | str:
     """``True`` if identical, ``"roundoff"`` if only numbers differ by a last-digit unit, else False."""
     if a == b:
         return True
     if not tolerant:
         return False
+    a, b = _roundoff(a), _roundoff(b)
+    if a == b:
+        return "roundoff"
     if NUMBER.sub("#", a) != NUMBER.sub("#", b):
         return False
     for x, y in zip(NUMBER.findall(a), NUMBER.findall(b)):
@@ -107,7 +121,7 @@ def pytest_runtest_makereport(item, call):
         return
     if item.test_outputs is None or item.options.get("check"):    # unrun, or compared by nbval itself
         return
-    if "NBVAL_IGNORE_OUTPUT" in item.cell.source or item.cell.execution_count is None:
+    if dict(find_comment_markers(item.cell.source)).get("check") is False or item.cell.execution_count is None:
         return
     if (any(WIDGET_MIME in out.get("data", {}) for out in item.test_outputs)
             or any(out.get("data", {}).get("text/plain") == WIDGET_PLACEHOLDER for out in item.cell.outputs)):

@@ -27,6 +27,10 @@ def test_unit_of_the_last_printed_digit(token, unit):
     ("K = 0.6180 (stable)", "K = 0.6180 (unstable)", False),
     ("3 of 4", "3 of 5", "roundoff"),                    # integers too: one unit
     ("3 of 4 met", "3 of 4", False),
+    ("|J - V| = 0.0", "|J - V| = ROUNDOFF", "roundoff"),    # exact cancellation on one BLAS only
+    ("err 0.00e+00 ok", "err ROUNDOFF ok", "roundoff"),
+    ("0 failures", "ROUNDOFF failures", False),             # an integer count is not a float
+    ("err 2.0e-03", "err ROUNDOFF", False),
 ])
 def test_same_text_allows_one_unit_in_the_last_printed_digit_only(a, b, verdict):
     assert no.same_text(a, b, tolerant=True) == verdict
