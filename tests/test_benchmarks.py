@@ -47,7 +47,10 @@ def test_quick_benchmark_runs_and_writes_the_table(tmp_path):
         assert needle in text, needle
     from helpers.manifest import all_widgets
 
-    assert all(f"{c.notebook}.{w.name} callback at defaults" in text for c, w in all_widgets())
+    from benchmarks.widgets import QUICK_WIDGETS
+
+    timed = [f"{c.notebook}.{w.name} callback at defaults" for c, w in all_widgets()]
+    assert all(t in text for t in timed[:QUICK_WIDGETS]) and not any(t in text for t in timed[QUICK_WIDGETS:])
     assert "targets met" in proc.stdout
     assert "long runs met the target.**" in text and "MISSED |" not in text.split("## Long runs")[1]
     # every bench_<topic>.py module is wired in and ran

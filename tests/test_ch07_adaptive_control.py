@@ -78,7 +78,7 @@ def test_forgetting_try_this_interior_optimum_at_the_default_noise():
     best = int(np.argmin(rms))
     assert 0 < best < lams.size - 1 and rms[best] < 0.85 * min(rms[0], rms[-1])
     assert f"RMS tracking error {rms[-1]:.3f})" in t and f"noisy ({rms[0]:.3f})" in t
-    best_at = {s: float(lams[np.argmin(_rms_on_the_slider(s)[1])]) for s in (0.1, 0.3, sigma, 1.0)}
+    best_at = {s: float(lams[np.argmin(rms if s == sigma else _rms_on_the_slider(s)[1])]) for s in (0.1, 0.3, sigma, 1.0)}
     assert best_at[0.1] == lams[0] < best_at[0.3] < best_at[sigma] < best_at[1.0] < 1.0
     assert "noise sigma to 0.1: the best lambda moves down to the slider's end, 0.8" in t and lams[0] == 0.8
 

@@ -29,20 +29,25 @@ def algorithm_modules():
 
 
 def test_algorithm_modules_import_no_ui():
-    """Each algorithm module, imported alone in a fresh interpreter, pulls in none of the UI packages."""
+    """The algorithm modules, imported one after another in one fresh interpreter, pull in none of the UI
+    packages. One interpreter serves for all: an algorithm module may import only algorithm modules, so
+    the first import after which a UI package is loaded names the culprit (one process per module cost
+    about 35 interpreter start-ups, the slowest part of this file)."""
     mods = algorithm_modules()
-    code = ("import importlib, json, sys; importlib.import_module('helpers.' + sys.argv[1]); "
-            f"print(json.dumps(sorted(k for k in sys.modules if k.split('.')[0] in {UI_PACKAGES!r})))")
-    procs = {m: subprocess.Popen([sys.executable, "-c", code, m], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                 text=True, cwd=ROOT, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
-             for m in mods}
-    found = {}
-    for m, proc in procs.items():
-        out, err = proc.communicate()
-        assert proc.returncode == 0, f"{m}: {err}"
-        if json.loads(out):
-            found[m] = json.loads(out)
-    assert found == {}, f"algorithm modules that import the UI: {found}"
+    code = ("import importlib, json, sys\n"
+            "found = {}\n"
+            "for m in sys.argv[1:]:\n"
+            "    importlib.import_module('helpers.' + m)\n"
+            f"    ui = sorted(k for k in sys.modules if k.split('.')[0] in {UI_PACKAGES!r})\n"
+            "    if ui:\n"
+            "        found[m] = ui\n"
+            "        break\n"
+            "print(json.dumps(found))")
+    proc = subprocess.run([sys.executable, "-c", code, *mods], capture_output=True, text=True, cwd=ROOT,
+                          env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    assert proc.returncode == 0, proc.stderr
+    found = json.loads(proc.stdout)
+    assert found == {}, f"algorithm module that imports the UI (first found, in import order): {found}"
     assert len(mods) >= 8
 
 

@@ -23,8 +23,9 @@ def _pixels(fig):
 def test_pooled_redraw_is_pixel_identical_to_a_fresh_figure(spec):
     view = spec
     pool = plotting.FigurePool()
-    # defaults, every move, then the defaults again: each pooled redraw follows other data
-    for params in ({}, *spec.moves, {}):
+    # defaults, the first and the last move, then the defaults again: each pooled redraw follows other
+    # data (every move of every widget is redrawn pooled in tests/test_widget_controls.py and the corners)
+    for params in ({}, spec.moves[0], spec.moves[-1], {}):
         pooled, png = widgets.redraw(view, pool, **params)
         assert png.startswith(b"\x89PNG")
         fresh = spec.render(**params)

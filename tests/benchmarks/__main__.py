@@ -2,6 +2,7 @@
 
     python -m benchmarks            full run; writes tests/benchmarks/RESULTS.md and tests/benchmarks/scaling.png
     python -m benchmarks --quick    tiny problems, one repeat, one notebook: checks that the code runs
+                                    (no browser latency: that needs JupyterLab and Chromium)
     python -m benchmarks --out F    write the markdown to F instead (F = "-": print only)
 
 Everything runs in this one process (the notebooks in pytest subprocesses, as ``make test``
@@ -136,6 +137,8 @@ def main(argv=None):
                     help="time this notebook instead of the manifest's (repeatable; the unit test passes a "
                          "one-cell notebook, so that no chapter notebook runs twice in `make test`)")
     ap.add_argument("--no-scaling", action="store_true", help="skip the scaling study")
+    ap.add_argument("--no-browser", action="store_true",
+                    help="skip the widget latency in headless Chromium (benchmarks.browser; never in --quick)")
     ap.add_argument("--no-longruns", action="store_true", help="skip the 10^5-step long runs (benchmarks.longruns)")
     ap.add_argument("--only", help="comma-separated: run only these blocks (names as printed, e.g. "
                                    "ukf_cases,widget_cases,bench_mpc)")
@@ -160,6 +163,10 @@ def main(argv=None):
             rows += _block(ys, f"{module.__name__}.cases", lambda: module.cases(quick=args.quick), k)
     if wanted("widget_cases"):
         rows += _timed("widget_cases", lambda: widgets.widget_cases(quick=args.quick, yardstick=ys))
+    if not args.no_browser and not args.quick and wanted("browser_cases"):
+        from benchmarks import browser      # the browser suite's driver; skipped (with why) without Chromium
+
+        rows += _block(ys, "browser_cases", lambda: browser.browser_cases(quick=False), k)
     if not args.no_notebooks and wanted("notebook_cases"):
         rows += _timed("notebook_cases", lambda: notebooks.notebook_cases(quick=args.quick, notebooks=args.notebook,
                                                                            yardstick=ys))

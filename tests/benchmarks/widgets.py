@@ -26,6 +26,9 @@ from helpers import plotting, widgets
 from helpers.manifest import all_widgets
 
 TARGET = BUDGETS["widget callback"]
+#: The smoke run (``--quick``) times only the first widgets of the manifest: it checks that the timing
+#: code runs; every widget is rendered many times by the unit tests, and timed by the full run.
+QUICK_WIDGETS = 3
 FIRST_TARGET = BUDGETS["widget first draw"]
 
 
@@ -34,7 +37,7 @@ def widget_cases(quick=False, yardstick: Yardstick | None = None):
     ys = yardstick or Yardstick(quick=quick)
     repeat = 1 if quick else 15
     runs, first_y = [], []
-    for chapter, spec in all_widgets():
+    for chapter, spec in (all_widgets()[:QUICK_WIDGETS] if quick else all_widgets()):
         first_y += ys.sample()
         pool = plotting.FigurePool()
         t0 = time.perf_counter()
