@@ -110,3 +110,23 @@ def test_exercises():
             fb = evaluate(ex.id, answer)
             assert not fb.correct and fragment in fb.message, (ex.id, fb.message)
         assert not evaluate(ex.id, "text").correct
+
+
+def _notebook_figures():
+    """Every figure the notebook draws, built as its cells build them."""
+    _, run = ch.receding_run()
+    wall, rate = ch.comparison("wall"), ch.comparison("rate")
+    return {"receding": ch.receding_horizon_figure(run), "noisy": ch.noisy_figure(ch.noisy_run()),
+            "memory": ch.memory_figure(ch.memory_study()),
+            "horizon": ch.horizon_stability_figure(*ch.horizon_stability()),
+            "comparison": ch.comparison_figure(wall, rate),
+            **{f"widget {W.name}": W.static() for W in ch.WIDGETS}}
+
+
+def test_figures_are_readable_on_a_projector():
+    """Every figure of the notebook: text >= 10 pt at display size, no legend over the data."""
+    from projector import legends_over_data, text_too_small
+
+    for name, fig in _notebook_figures().items():
+        assert not text_too_small(fig), (name, text_too_small(fig))
+        assert not legends_over_data(fig), (name, legends_over_data(fig))

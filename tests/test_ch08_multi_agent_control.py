@@ -142,3 +142,46 @@ def test_exercise_solution_wrong_answers_and_stub(exercise):
         assert not fb.correct and fragment in fb.message, (answer, fb.message)
     assert exercise.evaluate(...).status == "not attempted"
     assert not exercise.evaluate("abc").correct
+
+
+def _notebook_figures():
+    """Every figure the notebook draws, built as its cells build them (the same arguments)."""
+    A_d, pos_d = ch.directed_example()
+    A_c8 = gr.cycle_graph(8)
+    x0_8 = ch.initial_states(8, seed=3)
+    G1, G2 = gr.from_edges(6, [(0, 1), (2, 3), (4, 5)]), gr.from_edges(6, [(1, 2), (3, 4)])
+    A_sys, B_sys = np.array([[0.0, 1.0], [1.0, 0.0]]), np.array([[0.0], [1.0]])
+    A_path6 = gr.path_graph(6)
+    rc = cs.riccati_coupling_threshold(A_sys, B_sys, np.eye(2), np.eye(1), gr.laplacian_spectrum(A_path6)[1])
+    r_line = cs.formation_offsets("line", 6, 1.0)
+    kw = dict(g=np.ones(6), leader=cs.leader_circle([0.0, 0.0], 3.0, 0.15))
+    runs = [cs.simulate_formation(gr.cycle_graph(6), r_line, 2.0 * r_line + np.array([-4.0, 0.0]), 30.0, 301,
+                                  model=m, kp=1.0, kv=kv, **kw) for m, kv in (("single", 1.0), ("double", 2.0),
+                                                                               ("double", 0.2))]
+    return {
+        "gallery": ch.family_gallery_figure(12, seed=1), "spectra": ch.spectra_figure(),
+        "continuous": ch.continuous_figure(gr.cycle_graph(10), gr.standard_graph("cycle", 10).positions,
+                                           ch.initial_states(10, seed=0), 15.0, title="ten agents on a cycle"),
+        "directed": ch.directed_figure(A_d, pos_d, np.array([8.0, 2.0, 5.0, 9.0, 1.0])),
+        "step size": ch.step_size_figure(gr.star_graph(8), ch.initial_states(8, seed=2), title="star"),
+        "switching": ch.switching_figure([G1, G2], np.array([3.0, -1.0, 4.0, 1.0, -5.0, 9.0]), dwell=0.5, T=30.0),
+        "delay": ch.delay_figure(ch.delay_runs(A_c8, x0_8, (0.5, 0.95, 1.05), T=30.0), cs.delay_margin(A_c8),
+                                 x0_8.mean()),
+        "leader": ch.leader_figure(gr.path_graph(4), np.array([1.0, 0, 0, 0]), np.array([1.0, -1.0, 2.0, -2.0]),
+                                   v=0.5, T=60.0),
+        "linear agents": ch.linear_agents_figure(A_sys, B_sys, A_path6, rc, (1.2, 1.7, rc.c_sufficient, 3.7),
+                                                 np.random.default_rng(7).standard_normal((6, 2))),
+        "formation": ch.formation_static_figure(runs, ["a", "b", "c"], suptitle="formations"),
+        **{f"widget {W.name}": W.static() for W in ch.WIDGETS},
+        "widget consensus, star (delay beyond the margin)": ch.CONSENSUS.render(topology="star").figure,
+        "widget consensus, star of 30, discrete": ch.CONSENSUS.render(topology="star", n=30, mode="discrete").figure,
+    }
+
+
+def test_figures_are_readable_on_a_projector():
+    """Every figure of the notebook: text >= 10 pt at display size, no legend over the data."""
+    from projector import legends_over_data, text_too_small
+
+    for name, fig in _notebook_figures().items():
+        assert not text_too_small(fig), (name, text_too_small(fig))
+        assert not legends_over_data(fig), (name, legends_over_data(fig))

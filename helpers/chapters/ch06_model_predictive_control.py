@@ -78,7 +78,7 @@ def receding_run(N: int = 20):
 
 def receding_horizon_figure(run: mpc.ClosedLoop, steps=(0, 10, 20, 30)):
     """Closed-loop position and input, with the predictions made at a few steps (dashed)."""
-    fig, (ax1, ax2) = new_figure(1, 2, figsize=(12.0, 4.2))
+    fig, (ax1, ax2) = new_figure(1, 2, figsize=(11.0, 4.2))
     t = _t(run.steps + 1)
     ax1.plot(t, run.x[:, 0], color="black", lw=2.2, label="closed loop p(k)")
     ax2.step(t[:-1], run.u[:, 0], where="post", color="black", lw=2.2, label="applied u(k)")
@@ -153,7 +153,7 @@ def noisy_run(meas_std: float = 0.02, seed: int = 0) -> NoisyRun:
 
 
 def noisy_figure(nr: NoisyRun):
-    fig, (ax1, ax2) = new_figure(1, 2, figsize=(12.0, 4.0))
+    fig, (ax1, ax2) = new_figure(1, 2, figsize=(11.0, 4.2))
     run = nr.run
     t = _t(run.steps)
     ax1.plot(t, run.y[:, 0], ".", color="0.6", ms=4, label=f"measured p (noise {nr.meas_std:g} m)")
@@ -166,11 +166,12 @@ def noisy_figure(nr: NoisyRun):
     ax2.axhspan(1.0, 1.3, color="tab:red", alpha=0.12, label="outside |v| <= 1 m/s")
     ax2.plot(t, run.x[:-1, 1], color="black", lw=2, label="true v (never measured)")
     ax2.plot(t, run.x_hat[:, 1], "--", color="tab:blue", lw=1.8, label="estimated v (constrained)")
-    ax2.set_ylim(-0.2, 1.3)
+    ax2.axhline(1.0, color="tab:red", lw=1.2)
+    ax2.set_ylim(0.9, 1.1)             # zoom on the limit: the two curves differ by the estimation error
     ax2.set_xlabel("time t (s)")
-    ax2.set_ylabel("velocity v (m/s)")
-    ax2.set_title("the constraint holds for the estimate, not exactly for the truth")
-    ax2.legend(fontsize=LEGEND, loc="center", bbox_to_anchor=(0.4, 0.45))
+    ax2.set_ylabel("velocity v (m/s), zoom on the limit")
+    ax2.set_title(f"largest v: estimate {nr.max_v_est:.3f}, truth {nr.max_v_true:.3f} m/s")
+    ax2.legend(fontsize=LEGEND, loc="upper center", ncol=2)
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
     return fig
@@ -231,7 +232,7 @@ def _smooth(ys, K):
 
 
 def memory_figure(mem: Memory):
-    fig, (ax1, ax2) = new_figure(1, 2, figsize=(12.5, 4.4))
+    fig, (ax1, ax2) = new_figure(1, 2, figsize=(11.0, 4.6))
     colors = ["black", "tab:blue", "tab:red", "tab:green"]
     floor = 1e-15
     for c, (name, w) in zip(colors, mem.weights.items()):
@@ -443,7 +444,7 @@ def comparison(kind: str = "wall"):
 
 
 def comparison_figure(wall: dict, rate: dict):
-    fig, axes = new_figure(2, 2, figsize=(12.5, 7.4))
+    fig, axes = new_figure(2, 2, figsize=(11.0, 7.4))
     styles = {"LQR": ("0.55", ":"), "clipped LQR": ("tab:red", "-"), "MPC": ("tab:blue", "-")}
     for row, (res, title) in enumerate(((wall, "wall at p = 0.2 m, |v| <= 1 m/s, |u| <= 1 N"),
                                         (rate, "|u| <= 1 N and |du| <= 0.2 N per step"))):
@@ -506,8 +507,8 @@ def regulation_figure(data: RegulationData):
     axis of the cost with four fixed labels and no minor ticks, markers as plain lines.
     """
     run = data.run
-    fig, axes = fixed_figure(2, 3, figsize=(13.0, 6.8), left=0.065, right=0.99, bottom=0.085, top=0.93,
-                             wspace=0.32, hspace=0.45)
+    fig, axes = fixed_figure(2, 3, figsize=(11.0, 6.8), left=0.08, right=0.99, bottom=0.085, top=0.93,
+                             wspace=0.42, hspace=0.45)
     (ax_p, ax_v, ax_u), (ax_a, ax_c, ax_x) = axes
     ax_x.set_axis_off()
     T = run.steps
@@ -534,7 +535,8 @@ def regulation_figure(data: RegulationData):
     ax_p.set_ylabel("position p (m)")
     ax_p.set_title("cart from p = -4 m to 0 (orange: gust)")
     ax_p.legend(fontsize=LEGEND, loc="lower right")
-    ax_v.set_ylim(-0.5, max(2.0, data.v_max + 0.6))
+    v_top = max(data.v_max, float(np.max(run.x[:, 1])) if T else 0.0)
+    ax_v.set_ylim(-0.2, v_top + 0.3)
     ax_v.set_ylabel("velocity v (m/s)")
     ax_v.set_title("velocity; red: |v| > v_max")
     ax_u.set_ylim(-1.3 * data.u_max, 1.3 * data.u_max)
@@ -681,7 +683,7 @@ def tracking_run(shape: str = "step", d: float = 0.3, offset_free: bool = False,
 
 def tracking_figure(data: TrackingData):
     run = data.run
-    fig, axes = fixed_figure(2, 2, figsize=(11.5, 6.6), left=0.075, right=0.985, bottom=0.085, top=0.93,
+    fig, axes = fixed_figure(2, 2, figsize=(11.0, 6.6), left=0.075, right=0.985, bottom=0.085, top=0.93,
                              wspace=0.22, hspace=0.45)
     (ax1, ax2), (ax3, ax4) = axes
     t = _t(run.steps)

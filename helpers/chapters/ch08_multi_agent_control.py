@@ -55,7 +55,7 @@ def draw_graph(ax, A, positions, *, values=None, directed: bool = False, node_si
     sc = ax.scatter(pos[:, 0], pos[:, 1], s=node_size, edgecolors="k", linewidths=0.6, zorder=3, **colour)
     if labels:
         for k, p in enumerate(pos):
-            ax.text(p[0], p[1], str(k), ha="center", va="center", fontsize=9, color="w", zorder=4)
+            ax.text(p[0], p[1], str(k), ha="center", va="center", fontsize=10, color="w", zorder=4)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_axis_off()              # no ticks or spines to lay out and draw (the title stays)
     return sc
@@ -101,7 +101,7 @@ def spectra_figure(ns=tuple(range(3, 41))):
     ax.set_ylabel(r"algebraic connectivity $\lambda_2$")
     ax.set_title(r"$\lambda_2$: path $2(1-\cos\frac{\pi}{n})$, cycle $2(1-\cos\frac{2\pi}{n})$, star 1, "
                  r"complete $n$; grid = longer side's path")
-    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=9)
+    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=10)
     ax.grid(alpha=0.3)
     _light(ax)
     return fig
@@ -162,7 +162,7 @@ def continuous_figure(A, positions, x0, T: float, *, title: str):
     tr = cs.consensus_continuous(A, x0, T, 301)
     d = cs.disagreement(tr.x)
     bound = cs.decay_bound(A, x0, tr.t)
-    fig, (a0, a1, a2) = new_figure(1, 3, figsize=(13, 4.0), width_ratios=(1, 1.4, 1.4))
+    fig, (a0, a1, a2) = new_figure(1, 3, figsize=(11.0, 4.0), width_ratios=(1, 1.4, 1.4))
     draw_graph(a0, A, positions, values=x0, vmin=0, vmax=10)
     a0.set_title("graph, nodes coloured by x(0)")
     for k in range(tr.x.shape[1]):
@@ -217,7 +217,7 @@ def step_size_figure(A, x0, *, title: str):
     eps = np.linspace(0.002, 1.25 * s.eps_max, 400)
     lam = gr.laplacian_spectrum(A)[1:]
     rho = np.max(np.abs(1.0 - np.outer(eps, lam)), axis=1)       # = cs.convergence_factor, vectorised
-    fig, (a0, a1) = new_figure(1, 2, figsize=(12.5, 4.3))
+    fig, (a0, a1) = new_figure(1, 2, figsize=(11.0, 4.3))
     a0.plot(eps, rho, lw=2, color="k")
     a0.axhline(1.0, color="0.5", lw=0.8)
     for x, lab, c in ((s.eps_stochastic, r"$1/\Delta$ (P $\geq$ 0)", "tab:green"),
@@ -228,7 +228,7 @@ def step_size_figure(A, x0, *, title: str):
     a0.set_xlabel(r"step size $\varepsilon$")
     a0.set_ylabel(r"convergence factor $\rho(\varepsilon)$")
     a0.set_title(r"$\rho = \max_{i\geq2}|1-\varepsilon\lambda_i|$")
-    a0.legend(loc="upper left", fontsize=9)
+    a0.legend(loc="upper left", fontsize=10)
     runs = ((s.eps_best, "tab:blue"), (0.95 * s.eps_max, "tab:orange"), (1.03 * s.eps_max, "tab:red"))
     N = 60
     for e, c in runs:
@@ -238,7 +238,7 @@ def step_size_figure(A, x0, *, title: str):
     a1.set_xlabel("step k")
     a1.set_ylabel(r"disagreement $\|x(k)-\bar x\mathbf{1}\|$")
     a1.set_title(r"$x(k+1) = (I-\varepsilon L)\,x(k)$")
-    a1.legend(loc="lower left", fontsize=9)
+    a1.legend(loc="lower left", fontsize=10)
     fig.suptitle(title)
     _light(a1)
     return fig
@@ -251,7 +251,7 @@ def switching_figure(As, x0, dwell: float, T: float):
     tr = cs.consensus_switching(As, x0, dwell, T)
     rho = cs.switching_contraction(As, dwell)
     period = dwell * len(As)
-    fig = new_figure(figsize=(12.5, 4.6))[0]
+    fig = new_figure(figsize=(11.0, 4.6))[0]
     fig.clear()
     gs = fig.add_gridspec(len(As), 3, width_ratios=(0.8, 1.4, 1.4))
     for k, A in enumerate(As):
@@ -307,7 +307,7 @@ def delay_runs(A, x0, factors=(0.5, 0.95, 1.05), T: float = 30.0) -> list[DelayR
 
 def delay_figure(runs, tau_star: float, mean: float):
     """Delayed consensus below and above ``tau* = pi / (2 lam_max)``, with the Lambert-W rates."""
-    fig, axes = new_figure(1, 2, figsize=(12.5, 4.3))
+    fig, axes = new_figure(1, 2, figsize=(11.0, 4.3))
     colors = ("tab:blue", "tab:orange", "tab:red", "tab:green")
     for run, c in zip(runs, colors):
         d = cs.disagreement(run.x)
@@ -325,7 +325,7 @@ def delay_figure(runs, tau_star: float, mean: float):
     axes[1].set_xlabel("time t (s)")
     axes[1].set_ylabel("disagreement")
     axes[1].set_title(r"dashed: rate $\max\,\mathrm{Re}\,s$, $s = W_0(-\lambda\tau)/\tau$")
-    axes[1].legend(loc="lower left", fontsize=9)
+    axes[1].legend(loc="lower left", fontsize=10)
     _light(*axes)
     return fig
 
@@ -335,7 +335,7 @@ def leader_figure(A, g, x0, v: float = 0.5, T: float = 40.0):
     n = A.shape[0]
     lead = cs.leader_ramp(0.0, v)
     lag = cs.ramp_lag(A, g, v)[:, 0]
-    fig, axes = new_figure(1, 2, figsize=(12.5, 4.2), sharey=True)
+    fig, axes = new_figure(1, 2, figsize=(11.0, 4.2), sharey=True)
     for ax, ff in zip(axes, (False, True)):
         run = cs.leader_tracking(A, g, x0, lead, T, 401, feedforward=ff)
         e = run.p[:, :, 0] - run.leader
@@ -348,7 +348,7 @@ def leader_figure(A, g, x0, v: float = 0.5, T: float = 40.0):
         ax.set_title("with feed-forward of $\\dot p_L$: the error dies" if ff else
                      f"no feed-forward: lag $-(L+G)^{{-1}}\\mathbf{{1}}v$ (dotted), v = {v:g}")
     axes[0].set_ylabel("tracking error $x_i - p_L$")
-    axes[1].legend(loc="lower right", fontsize=9)
+    axes[1].legend(loc="lower right", fontsize=10)
     return fig
 
 
@@ -356,7 +356,7 @@ def linear_agents_figure(A_sys, B, Ag, rc, cs_values, X0, T: float = 10.0):
     """Disagreement of Riccati-coupled linear agents for several coupling gains, and the
     spectral abscissa of the slowest mode against ``c``."""
     lam = gr.laplacian_spectrum(Ag)
-    fig, (a0, a1) = new_figure(1, 2, figsize=(12.5, 4.3))
+    fig, (a0, a1) = new_figure(1, 2, figsize=(11.0, 4.3))
     colors = ("tab:red", "tab:orange", "tab:blue", "tab:green")
     for c, col in zip(cs_values, colors):
         tr = cs.linear_agents(Ag, A_sys, B, rc.K, c, X0, T, 201)
@@ -366,7 +366,7 @@ def linear_agents_figure(A_sys, B, Ag, rc, cs_values, X0, T: float = 10.0):
     a0.set_xlabel("time t (s)")
     a0.set_ylabel(r"$\|x_i - e^{At}\bar x(0)\|$ (all agents)")
     a0.set_title("disagreement of the linear agents")
-    a0.legend(loc="lower left", fontsize=9)
+    a0.legend(loc="lower left", fontsize=10)
     cgrid = np.linspace(0.0, 2.5 * rc.c_sufficient, 300)
     BK = B @ rc.K                                                  # cs.disagreement_abscissa, vectorised over c
     M = A_sys[None, None] - (cgrid[:, None] * lam[None, 1:])[..., None, None] * BK[None, None]
@@ -378,14 +378,14 @@ def linear_agents_figure(A_sys, B, Ag, rc, cs_values, X0, T: float = 10.0):
     a1.set_xlabel("coupling gain c")
     a1.set_ylabel(r"$\max_{i\geq2}\,\mathrm{Re}\,\mathrm{eig}(A - c\lambda_i BK)$")
     a1.set_title("slowest disagreement mode")
-    a1.legend(loc="upper right", fontsize=9)
+    a1.legend(loc="upper right", fontsize=10)
     _light(a0)
     return fig
 
 
 def formation_static_figure(runs, titles, *, suptitle: str):
     """Planar trajectories of several formation runs side by side (start o, end filled)."""
-    fig, axes = new_figure(1, len(runs), figsize=(4.6 * len(runs), 4.6), squeeze=False)
+    fig, axes = new_figure(1, len(runs), figsize=(min(4.6, 11.0 / len(runs)) * len(runs), 4.6), squeeze=False)
     for ax, run, title in zip(axes[0], runs, titles):
         n = run.p.shape[1]
         for k in range(n):
@@ -429,6 +429,8 @@ class ConsensusData:
 
 #: The widget's simulation horizons.
 N_STEPS = 120
+#: A diverging run is drawn until its disagreement has grown this many times (then it is off any scale).
+GROWTH_SHOWN = 30.0
 
 
 def _horizon(lam2: float) -> float:
@@ -491,38 +493,48 @@ def consensus_view(topology: str = "cycle", n: int = 10, mode: str = "continuous
                    "reaches its own average")
         if mode == "discrete" and rate > 1 + 1e-9:
             verdict = f"disconnected ({len(comps)} components) and diverges"
+    xs = tr.x
+    stop = ""
+    d_run = cs.disagreement(xs)
+    grown = np.nonzero(d_run > GROWTH_SHOWN * d_run[0])[0]
+    if grown.size:                     # a diverging run is shown until its disagreement has grown 30-fold
+        cut = int(grown[0]) + 1
+        t, xs = t[:cut], xs[:cut]
+        stop = f"; shown until the disagreement has grown {GROWTH_SHOWN:g}-fold (t={t[-1]:.3g}{' s' if mode == 'continuous' else ''})"
     step = max(1, t.size // 400)
     data = ConsensusData(g.name, n, mode, lam2, lmax, tau_star, eps_max, verdict, rate, t[::step],
-                         tr.x[::step], len(comps))
+                         xs[::step], len(comps))
     par = (f"tau={tau:g} s (tau*={tau_star:.3g} s)" if mode == "continuous"
            else f"eps={eps:g} (2/lam_max={eps_max:.3g}, rho={rate:.3g})")
     # the other mode's parameter is shown too, so that moving it visibly does nothing here
     idle = f"eps={eps:g} unused" if mode == "continuous" else f"tau={tau:g} s unused"
-    readout = (f"{g.name}, n={n}: lam2={lam2:.3g}, lam_max={lmax:.3g}; {mode}, {par}, {idle}: {verdict}")
+    readout = (f"{g.name}, n={n}: lam2={lam2:.3g}, lam_max={lmax:.3g}; {mode}, {par}, {idle}: {verdict}{stop}")
     return ViewResult(readout=readout, figure=consensus_figure(data, A, g.positions, x0), data=data)
 
 
 def consensus_figure(data: ConsensusData, A, positions, x0):
-    """Graph (nodes coloured by x(0)), states with the average, disagreement with the predicted rate."""
+    """Graph (nodes coloured by x(0)), states in the same colours with the average, disagreement
+    with the predicted rate."""
+    from matplotlib import colormaps
     from matplotlib.collections import LineCollection
 
-    fig, (a0, a1, a2) = fixed_figure(1, 3, figsize=(13.5, 4.3), left=0.02, right=0.985, bottom=0.14,
-                                     top=0.86, wspace=0.3, width_ratios=(0.9, 1.4, 1.4))
-    draw_graph(a0, A, positions, values=x0, vmin=0, vmax=10, node_size=60 if data.n > 15 else 110)
-    a0.set_title(f"{data.graph}: λ2={data.lam2:.3g}, λmax={data.lam_max:.3g}")
+    fig, (a0, a1, a2) = fixed_figure(1, 3, figsize=(11.0, 4.2), left=0.01, right=0.985, bottom=0.13,
+                                     top=0.87, wspace=0.36, width_ratios=(0.8, 1.3, 1.3))
+    draw_graph(a0, A, positions, values=x0, vmin=0, vmax=10, node_size=50 if data.n > 15 else 100)
+    a0.set_title(f"{data.graph}: λ2={data.lam2:.3g}, λmax={data.lam_max:.3g}\n(colour: x_i(0))")
     xs = data.x
-    lim = 10 * max(1.0, np.max(np.abs(x0)) / 10)
-    shown = np.clip(xs, -3 * lim, 4 * lim)
-    a1.add_collection(LineCollection(np.stack([np.broadcast_to(data.t[:, None], shown.shape), shown], axis=-1)
-                                     .transpose(1, 0, 2), colors=[COLORS[k % 10] for k in range(data.n)], lw=1.0))
+    cmap = colormaps["viridis"]
+    a1.add_collection(LineCollection(np.stack([np.broadcast_to(data.t[:, None], xs.shape), xs], axis=-1)
+                                     .transpose(1, 0, 2), colors=cmap(np.clip(x0 / 10, 0, 1)), lw=1.2))
     a1.set_xlim(data.t[0], data.t[-1])
     a1.axhline(x0.mean(), color="k", ls="--", lw=1.2)
-    a1.set_ylim(-0.5 * lim if np.all(np.abs(xs) <= 1.5 * lim) else -3 * lim,
-                1.05 * lim if np.all(np.abs(xs) <= 1.5 * lim) else 4 * lim)
+    lo, hi = float(np.min(xs)), float(np.max(xs))
+    pad = 0.06 * max(hi - lo, 1.0)
+    a1.set_ylim(lo - pad, hi + pad)          # the run's own range (a diverging run is cut, see the view)
     unit = "time t (s)" if data.mode == "continuous" else "step k"
     a1.set_xlabel(unit)
     a1.set_ylabel("agent state $x_i$ (dashed: average)")
-    a1.set_title(data.verdict if len(data.verdict) < 34 else data.verdict.split(":")[0])
+    a1.set_title(data.verdict if len(data.verdict) < 30 else data.verdict.split(":")[0].split(" (")[0])
     # log10 on a linear axis: a log axis draws dozens of minor ticks on every redraw
     d = np.log10(np.maximum(cs.disagreement(xs), 1e-14))
     a2.plot(data.t, d, lw=2, color="k")
@@ -532,12 +544,13 @@ def consensus_figure(data: ConsensusData, A, positions, x0):
         kq = d.size - q + int(np.argmax(d[-q:]))
         slope = data.rate / np.log(10) if data.mode == "continuous" else np.log10(max(data.rate, 1e-300))
         pred = d[kq] + slope * (data.t - data.t[kq])
-        lab = (f"dashed: rate {data.rate:+.3g} 1/s" if data.mode == "continuous"
-               else f"dashed: ρ^k, ρ = {data.rate:.3g}")
+        lab = (f"red dashed: rate {data.rate:+.3g} 1/s" if data.mode == "continuous"
+               else f"red dashed: ρ^k, ρ = {data.rate:.3g}")
         a2.plot(data.t, np.maximum(pred, -14), "--", color="tab:red", lw=1.5)
     else:
         lab = "no common rate (disconnected)"
-    a2.set_ylim(max(-12.5, d.min() - 1), max(d.max(), d[0]) + 1)
+    a2.set_ylim(max(-12.5, d.min() - 0.5), max(d.max(), d[0]) + 0.5)
+    a2.set_xlim(data.t[0], data.t[-1])
     a2.set_xlabel(unit)
     a2.set_ylabel("log10 disagreement")
     a2.set_title(lab)
@@ -638,8 +651,8 @@ def formation_figure(data: FormationData):
     from matplotlib.collections import LineCollection
 
     run, k = data.run, data.k
-    fig, (a0, a1) = fixed_figure(1, 2, figsize=(12.5, 5.0), left=0.06, right=0.985, bottom=0.11,
-                                 top=0.91, wspace=0.2, width_ratios=(1.25, 1))
+    fig, (a0, a1) = fixed_figure(1, 2, figsize=(11.0, 4.8), left=0.07, right=0.985, bottom=0.11,
+                                 top=0.91, wspace=0.24, width_ratios=(1.25, 1))
     n = run.p.shape[1]
     segs = [run.p[: k + 1, i, :] for i in range(n)]
     a0.add_collection(LineCollection(segs, colors=[COLORS[i] for i in range(n)], lw=1.2, alpha=0.8))
@@ -652,8 +665,10 @@ def formation_figure(data: FormationData):
     a0.scatter(run.p[k, :, 0], run.p[k, :, 1], s=70, c=list(COLORS[:n]), edgecolors="k", zorder=3)
     a0.plot(run.leader[: k + 1, 0], run.leader[: k + 1, 1], "k--", lw=1)
     a0.plot(*run.leader[k], "k*", ms=14)
-    if run.dmin[k] < SAFETY:
-        a0.scatter(run.p[k, :, 0], run.p[k, :, 1], s=400, facecolors="none", edgecolors="red", linewidths=2)
+    if run.dmin[k] < SAFETY:           # ring the agents closer than SAFETY to another one
+        gap = np.linalg.norm(run.p[k, :, None, :] - run.p[k, None, :, :], axis=-1) + np.diag(np.full(n, np.inf))
+        close = np.any(gap < SAFETY, axis=1)
+        a0.scatter(run.p[k, close, 0], run.p[k, close, 1], s=260, facecolors="none", edgecolors="red", linewidths=2)
     allp = np.concatenate([run.p.reshape(-1, 2), run.leader])
     lo, hi = allp.min(axis=0) - 0.8, allp.max(axis=0) + 0.8
     # equal scales: widen the shorter data range to the axes box's aspect ratio
@@ -688,8 +703,9 @@ FORMATION = Widget(
               "t": FloatControl("time t (s)", 0.0, FORMATION_T, 0.5)},
     data_type=FormationData,
     title="formation around a leader, with a time slider",
-    try_this=("Drag the velocity gain kv down to 0.2: the double integrators overshoot their slots and two of "
-              "them collide (red rings, distance below 0.3 m); then move the time slider to watch it happen."),
+    try_this=("Drag the velocity gain kv down to 0.2: the double integrators overshoot their slots and the "
+              "closest-pair distance (right) dips to 0.01 m at t = 2.4 s, below the 0.3 m safety line; then set "
+              "the time slider to 2.5 s: red rings mark the agents closer than 0.3 m to another."),
     moves=({"kv": 0.2}, {"t": 6.0}, {"model": "single"}, {"shape": "wedge", "leader": "line"}),
 )
 
