@@ -78,8 +78,9 @@ def test_notebook_scenarios():
     Ns, rho0, rhoP, rho_inf = ch.horizon_stability()
     assert list(Ns[(rho0 >= 1)]) == [2, 3, 4, 5, 6] and np.all(rhoP < 1)
     assert len(ch.infinite_lqr_checks()) == 7
-    rows, short = ch.terminal_cost_table()
-    assert all(du < 1e-9 and abs(dV) < 1e-9 for _, du, dV, _ in rows) and short > 0.1
+    rows, short, (u_lqr, V_lqr) = ch.terminal_cost_table()
+    assert all(du < 1e-9 and abs(dV) < 1e-9 for _, du, dV, _, _, _ in rows) and short > 0.1
+    assert all(np.allclose(u0, u_lqr, rtol=1e-9) and V == pytest.approx(V_lqr, rel=1e-9) for *_, u0, V in rows)
     u_lit, u_bell, u_dp = ch.literal_stage_problem()
     assert u_lit[0] == 0 and u_bell[0] == pytest.approx(u_dp[0])
 

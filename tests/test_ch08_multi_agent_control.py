@@ -185,3 +185,24 @@ def test_figures_are_readable_on_a_projector():
     for name, fig in _notebook_figures().items():
         assert not text_too_small(fig), (name, text_too_small(fig))
         assert not legends_over_data(fig), (name, legends_over_data(fig))
+
+
+def test_a_diverging_run_is_drawn_until_its_disagreement_has_grown_30_fold():
+    """The busy star view (delay 0.3 s past its margin 0.157 s): cut where the disagreement has grown 30-fold, so
+    the state panel keeps a readable scale; a converging run is drawn in full."""
+    r = ch.CONSENSUS.render(topology="star")
+    d = cs.disagreement(r.data.x)
+    assert r.data.verdict == "diverges" and "shown until the disagreement has grown 30-fold (t=3.84 s)" in r.readout
+    assert d[-1] / d[0] == pytest.approx(ch.GROWTH_SHOWN, rel=0.15) and np.all(d[:-1] <= ch.GROWTH_SHOWN * d[0])
+    lo, hi = r.figure.axes[1].get_ylim()
+    assert lo <= r.data.x.min() and hi >= r.data.x.max() and hi - lo < 1.2 * np.ptp(r.data.x)
+    assert "shown until" not in ch.CONSENSUS.render().readout
+    assert ch.CONSENSUS.render(mode="discrete", eps=0.55).readout.endswith("grown 30-fold (k=34)")
+
+
+def test_formation_rings_the_agents_closer_than_the_safety_distance():
+    fig = ch.FORMATION.render(kv=0.2, t=2.5).figure
+    rings = [c for c in fig.axes[0].collections if hasattr(c, "get_sizes") and c.get_sizes().size and c.get_sizes()[0] == 260]
+    assert len(rings) == 1 and len(rings[0].get_offsets()) >= 2
+    fig = ch.FORMATION.render(kv=0.2, t=30.0).figure
+    assert not [c for c in fig.axes[0].collections if hasattr(c, "get_sizes") and c.get_sizes().size and c.get_sizes()[0] == 260]

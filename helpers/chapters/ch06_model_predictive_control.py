@@ -76,29 +76,38 @@ def receding_run(N: int = 20):
     return c, mpc.simulate(mpc.MPCController(c), A, B, X0, STEPS)
 
 
+def plan_deviation(run: mpc.ClosedLoop, k: int) -> np.ndarray:
+    """``u_plan_k(k + j) - u(k + j)``: how far the plan made at step ``k`` is from what was applied later."""
+    m = min(run.pred_u.shape[1], run.steps - k)
+    return run.pred_u[k, :m, 0] - run.u[k:k + m, 0]
+
+
 def receding_horizon_figure(run: mpc.ClosedLoop, steps=(0, 10, 20, 30)):
-    """Closed-loop position and input, with the predictions made at a few steps (dashed)."""
+    """The applied input with the plans made at a few steps (dashed), and each plan minus what was
+    applied later (the plans coincide to the eye, so their differences are drawn)."""
     fig, (ax1, ax2) = new_figure(1, 2, figsize=(11.0, 4.2))
     t = _t(run.steps + 1)
-    ax1.plot(t, run.x[:, 0], color="black", lw=2.2, label="closed loop p(k)")
-    ax2.step(t[:-1], run.u[:, 0], where="post", color="black", lw=2.2, label="applied u(k)")
+    ax1.step(t[:-1], run.u[:, 0], where="post", color="black", lw=2.2, label="applied u(k)")
     N = run.pred_u.shape[1]
     colors = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple"]
     for c, k in zip(colors, steps):
         tp = (k + np.arange(N + 1)) * H
-        ax1.plot(tp, run.pred_x[k, :, 0], "--", color=c, lw=1.6, label=f"predicted at k={k}")
-        ax1.plot(tp[0], run.pred_x[k, 0, 0], "o", color=c, ms=6)
-        ax2.step(tp[:-1], run.pred_u[k, :, 0], "--", where="post", color=c, lw=1.6, label=f"planned at k={k}")
-        ax2.plot(tp[0], run.pred_u[k, 0, 0], "o", color=c, ms=6)
+        ax1.step(tp[:-1], run.pred_u[k, :, 0], "--", where="post", color=c, lw=1.6, label=f"planned at k={k}")
+        ax1.plot(tp[0], run.pred_u[k, 0, 0], "o", color=c, ms=6)
+        dev = plan_deviation(run, k)
+        ax2.step(tp[:dev.size + 1], np.append(dev, dev[-1]), where="post", color=c, lw=1.8,
+                 label=f"plan of k={k}")
     ax1.set_xlabel("time t (s)")
-    ax1.set_ylabel("position p (m)")
-    ax1.set_title("predict over N steps, apply the first move, repeat")
-    ax1.legend(fontsize=LEGEND, loc="lower right")
+    ax1.set_ylabel("force u (N)")
+    ax1.set_title("only u(0) of each plan is applied (dots)")
+    ax1.set_ylim(-1.25, 1.25)
+    ax1.legend(fontsize=LEGEND, loc="upper right", ncol=2)
+    ax2.axhline(0, color="0.5", lw=0.8)
     ax2.set_xlabel("time t (s)")
-    ax2.set_ylabel("force u (N)")
-    ax2.set_title("only u(0) of each plan is applied (dots)")
-    ax2.set_ylim(-1.25, 1.25)
-    ax2.legend(fontsize=LEGEND, loc="upper right", ncol=2)
+    ax2.set_ylabel("planned u - applied u (N)")
+    ax2.set_title("how far each plan is from what was done later")
+    ax2.set_xlim(0, run.steps * H)
+    ax2.legend(fontsize=LEGEND, loc="lower right")
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
     return fig
@@ -244,7 +253,7 @@ def memory_figure(mem: Memory):
     ax1.set_xlabel("time k (samples)")
     ax1.set_ylabel(r"weight of $y_0$ in $\hat\theta(k)$")
     ax1.set_title("how long the first sample counts")
-    ax1.legend(fontsize=LEGEND, loc="lower left", bbox_to_anchor=(0.0, 0.0))
+    ax1.legend(fontsize=LEGEND, loc="lower right", bbox_to_anchor=(1.0, 0.05))
     for c, (name, th) in zip(colors, mem.jump.items()):
         ax2.plot(mem.jump_k, th, color=c, lw=1.8)
     ax2.plot(mem.jump_k, (mem.jump_k >= 100).astype(float), color="0.5", ls="--", lw=1.2, label="true parameter")
@@ -335,8 +344,12 @@ def literal_stage_problem(seed: int = 3):
 
 
 def terminal_cost_table(Ns=(1, 2, 5, 10, 20, 30), seed: int = 8):
-    """``|u0 + K_LQR x0|`` and ``V / (1/2 x0^T P x0) - 1`` for the MPC with the DARE terminal cost and no
-    active constraint, on a random unstable 4-state plant, for several horizons."""
+    """The MPC with the DARE terminal cost and no active constraint against the LQR, on a random
+    unstable 4-state plant, for several horizons.
+
+    Returns ``(rows, short, ref)``: rows ``(N, |u0 + K x0| / |K x0|, V / (1/2 x0^T S x0) - 1, active rows,
+    u0, V)``; ``short`` the relative difference of ``u0`` from ``-K x0`` with ``P_f = 0``, ``N = 2``; ``ref``
+    the LQR's ``(-K x0, 1/2 x0^T S x0)``."""
     rng = np.random.default_rng(seed)
     A = rng.standard_normal((4, 4))
     A *= 1.2 / np.max(np.abs(np.linalg.eigvals(A)))
@@ -348,9 +361,10 @@ def terminal_cost_table(Ns=(1, 2, 5, 10, 20, 30), seed: int = 8):
     for N in Ns:
         sol = mpc.LinearMPC(A, B, Q, R, N, u_min=-1e3, u_max=1e3).solve(x0)
         rows.append((N, float(np.abs(sol.u0 + K @ x0).max() / np.abs(K @ x0).max()),
-                     float(sol.cost / (0.5 * x0 @ S @ x0) - 1), int(sol.active_counts.sum())))
+                     float(sol.cost / (0.5 * x0 @ S @ x0) - 1), int(sol.active_counts.sum()), sol.u0, float(sol.cost)))
     short = mpc.LinearMPC(A, B, Q, R, 2, P_f=np.zeros((4, 4))).solve(x0)
-    return rows, float(np.abs(short.u0 + K @ x0).max() / np.abs(K @ x0).max())
+    return (rows, float(np.abs(short.u0 + K @ x0).max() / np.abs(K @ x0).max()),
+            (-K @ x0, float(0.5 * x0 @ S @ x0)))
 
 
 def nmp_plant():
@@ -443,6 +457,24 @@ def comparison(kind: str = "wall"):
     raise ValueError(f"kind: must be 'wall', 'rate' or 'input', got {kind!r}")
 
 
+def clipped_vs_mpc(Ns=(1, 5, 20), n_starts: int = 8, seed: int = 0):
+    """Realised costs of clipped LQR and MPC (DARE terminal cost) on the cart with ``|u| <= 1`` N only,
+    from ``n_starts`` seeded starts ``p in [-4, 4]`` m, ``v in [-1, 1]`` m/s, for each horizon.
+
+    Returns rows ``(N, smallest and largest J_MPC / J_clip, median J_clip - J_MPC, largest J_clip - J_MPC)``."""
+    A, B = cart()
+    starts = np.random.default_rng(seed).uniform([-4.0, -1.0], [4.0, 1.0], (n_starts, 2))
+    rows = []
+    for N in Ns:
+        J = np.array([[res["clipped LQR"][1], res["MPC"][1]] for res in
+                      (mpc.compare_controllers(A, B, np.diag([1.0, 0.1]), [[0.01]], N, x0, 150, u_min=-1, u_max=1)
+                       for x0 in starts)])
+        gap = J[:, 0] - J[:, 1]
+        ratio = J[:, 1] / J[:, 0]
+        rows.append((N, float(np.min(ratio)), float(np.max(ratio)), float(np.median(gap)), float(np.max(gap))))
+    return rows
+
+
 def comparison_figure(wall: dict, rate: dict):
     fig, axes = new_figure(2, 2, figsize=(11.0, 7.4))
     styles = {"LQR": ("0.55", ":"), "clipped LQR": ("tab:red", "-"), "MPC": ("tab:blue", "-")}
@@ -460,7 +492,7 @@ def comparison_figure(wall: dict, rate: dict):
             ax1.axhspan(0.2, 1.6, color="0.5", alpha=0.2, label="wall (p > 0.2 m)")
             ax1.set_ylim(-4.3, 1.6)
         else:
-            ax1.set_ylim(-4.5, 4.5)
+            ax1.set_ylim(-3.4, 3.2)
         ax2.axhspan(1.0, 1.5, color="0.5", alpha=0.15)
         ax2.axhspan(-1.5, -1.0, color="0.5", alpha=0.15, label="|u| > 1 N")
         ax2.set_ylim(-1.5, 2.4)
@@ -751,7 +783,8 @@ TRACKING = Widget(
     data_type=TrackingData,
     title="tracking and disturbance rejection",
     try_this="Tick offset-free: the offset after the push (t = 6 s) goes from +0.19 m to zero and the estimate "
-             "of d settles at 0.3 N; then try the sine with d = -0.5 N.",
+             "of d settles at 0.3 N; then choose the sine and d = -0.5 N: the mean error is -0.33 m without the "
+             "disturbance model and -0.01 m with it.",
     moves=({"offset_free": True}, {"shape": "sine", "d": -0.5}, {"shape": "square", "offset_free": True},
            {"d": 0.0}),
 )

@@ -25,6 +25,11 @@ COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:b
           "tab:pink", "tab:gray", "tab:olive", "tab:cyan")
 
 
+def small(value: float, floor: float = 1e-10) -> str:
+    """``value`` with two significant digits, or ``"< floor"`` at rounding level (machine-dependent digits)."""
+    return f"< {floor:.0e}" if abs(value) < floor else f"{value:.1e}"
+
+
 def initial_states(n: int, seed: int = 0) -> np.ndarray:
     """The seeded initial values of the consensus runs: uniform on ``[0, 10]``."""
     return np.random.default_rng(seed).uniform(0.0, 10.0, n)
@@ -36,9 +41,10 @@ def initial_states(n: int, seed: int = 0) -> np.ndarray:
 
 
 def draw_graph(ax, A, positions, *, values=None, directed: bool = False, node_size: float = 90,
-               labels: bool = False, cmap: str = "viridis", vmin=None, vmax=None):
+               labels: bool = False, cmap: str = "viridis", vmin=None, vmax=None, colors=None):
     """Edges (arrows j -> i for ``a_ij > 0`` on a digraph: the direction information flows)
-    and nodes, coloured by ``values`` when given.  One ``LineCollection`` for the edges."""
+    and nodes, coloured by ``values`` (through ``cmap``) or given ``colors``.  One ``LineCollection``
+    for the edges."""
     from matplotlib.collections import LineCollection
 
     A = np.asarray(A, float)
@@ -51,7 +57,8 @@ def draw_graph(ax, A, positions, *, values=None, directed: bool = False, node_si
     else:
         i, j = np.nonzero(np.triu(A, 1))
         ax.add_collection(LineCollection(np.stack([pos[i], pos[j]], axis=1), colors="0.6", lw=1.0, zorder=1))
-    colour = dict(c="tab:blue") if values is None else dict(c=values, cmap=cmap, vmin=vmin, vmax=vmax)
+    colour = (dict(c=list(colors)) if colors is not None else dict(c="tab:blue") if values is None
+              else dict(c=values, cmap=cmap, vmin=vmin, vmax=vmax))
     sc = ax.scatter(pos[:, 0], pos[:, 1], s=node_size, edgecolors="k", linewidths=0.6, zorder=3, **colour)
     if labels:
         for k, p in enumerate(pos):
@@ -165,8 +172,11 @@ def continuous_figure(A, positions, x0, T: float, *, title: str):
     fig, (a0, a1, a2) = new_figure(1, 3, figsize=(11.0, 4.0), width_ratios=(1, 1.4, 1.4))
     draw_graph(a0, A, positions, values=x0, vmin=0, vmax=10)
     a0.set_title("graph, nodes coloured by x(0)")
+    from matplotlib import colormaps
+
+    colours = colormaps["viridis"](np.clip(np.asarray(x0) / 10, 0, 1))      # the nodes' colours
     for k in range(tr.x.shape[1]):
-        a1.plot(tr.t, tr.x[:, k], color=COLORS[k % len(COLORS)], lw=1.2)
+        a1.plot(tr.t, tr.x[:, k], color=colours[k], lw=1.4)
     a1.axhline(x0.mean(), color="k", ls="--", lw=1, label=f"average of x(0) = {x0.mean():.3f}")
     a1.set_xlabel("time t (s)")
     a1.set_ylabel("agent state $x_i$")
@@ -198,7 +208,8 @@ def directed_figure(A, positions, x0, T: float = 12.0):
     tr = cs.consensus_continuous(A, x0, T, 241)
     w = gr.left_perron_vector(A)
     fig, (a0, a1) = new_figure(1, 2, figsize=(11, 4.0), width_ratios=(1, 1.6))
-    draw_graph(a0, A, positions, values=x0, directed=True, labels=True, node_size=260, vmin=0, vmax=10)
+    draw_graph(a0, A, positions, directed=True, labels=True, node_size=260,
+               colors=[COLORS[k] for k in range(len(x0))])                 # the colours of the agents' lines
     a0.set_title("arrow j → i: agent i receives $x_j$")
     for k in range(tr.x.shape[1]):
         a1.plot(tr.t, tr.x[:, k], color=COLORS[k], lw=1.5, label=f"agent {k}")
@@ -346,7 +357,7 @@ def leader_figure(A, g, x0, v: float = 0.5, T: float = 40.0):
                 ax.axhline(lag[k], color=COLORS[k], ls=":", lw=1)
         ax.set_xlabel("time t (s)")
         ax.set_title("with feed-forward of $\\dot p_L$: the error dies" if ff else
-                     f"no feed-forward: lag $-(L+G)^{{-1}}\\mathbf{{1}}v$ (dotted), v = {v:g}")
+                     f"no feed-forward: lag $-H^{{-1}}\\mathbf{{1}}v$ (dotted), v = {v:g}")
     axes[0].set_ylabel("tracking error $x_i - p_L$")
     axes[1].legend(loc="lower right", fontsize=10)
     return fig
@@ -500,7 +511,8 @@ def consensus_view(topology: str = "cycle", n: int = 10, mode: str = "continuous
     if grown.size:                     # a diverging run is shown until its disagreement has grown 30-fold
         cut = int(grown[0]) + 1
         t, xs = t[:cut], xs[:cut]
-        stop = f"; shown until the disagreement has grown {GROWTH_SHOWN:g}-fold (t={t[-1]:.3g}{' s' if mode == 'continuous' else ''})"
+        when = f"t={t[-1]:.3g} s" if mode == "continuous" else f"k={int(round(t[-1]))}"
+        stop = f"; shown until the disagreement has grown {GROWTH_SHOWN:g}-fold ({when})"
     step = max(1, t.size // 400)
     data = ConsensusData(g.name, n, mode, lam2, lmax, tau_star, eps_max, verdict, rate, t[::step],
                          xs[::step], len(comps))
@@ -566,8 +578,9 @@ CONSENSUS = Widget(
               "tau": FloatControl("delay τ (s)", 0.0, 1.0, 0.02), "seed": IntControl("seed", 0, 20)},
     data_type=ConsensusData,
     title="consensus on a graph",
-    try_this=("Raise the delay τ past π/(2λmax) = 0.39 s on the default cycle: the agents oscillate and "
-              "diverge; switch to discrete time and push ε past 2/λmax = 0.5: the same happens step by step."),
+    try_this=("Raise the delay τ to 0.5 s, past π/(2λmax) = 0.39 s on the default cycle: the agents oscillate "
+              "at about λmax = 4 rad/s with a growing amplitude (rate +0.35 1/s); then switch to discrete time and "
+              "push ε to 0.55, past 2/λmax = 0.5: the disagreement grows by ρ = 1.2 per step."),
     moves=({"tau": 0.4}, {"mode": "discrete", "eps": 0.55}, {"topology": "random", "n": 20, "seed": 3},
            {"topology": "star", "n": 30}),
 )
