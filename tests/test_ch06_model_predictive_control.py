@@ -78,8 +78,9 @@ def test_notebook_scenarios():
     Ns, rho0, rhoP, rho_inf = ch.horizon_stability()
     assert list(Ns[(rho0 >= 1)]) == [2, 3, 4, 5, 6] and np.all(rhoP < 1)
     assert len(ch.infinite_lqr_checks()) == 7
-    rows, short = ch.terminal_cost_table()
-    assert all(du < 1e-9 and abs(dV) < 1e-9 for _, du, dV, _ in rows) and short > 0.1
+    rows, short, (u_lqr, V_lqr) = ch.terminal_cost_table()
+    assert all(du < 1e-9 and abs(dV) < 1e-9 for _, du, dV, _, _, _ in rows) and short > 0.1
+    assert all(np.allclose(u0, u_lqr, rtol=1e-9) and V == pytest.approx(V_lqr, rel=1e-9) for *_, u0, V in rows)
     u_lit, u_bell, u_dp = ch.literal_stage_problem()
     assert u_lit[0] == 0 and u_bell[0] == pytest.approx(u_dp[0])
 
@@ -110,3 +111,23 @@ def test_exercises():
             fb = evaluate(ex.id, answer)
             assert not fb.correct and fragment in fb.message, (ex.id, fb.message)
         assert not evaluate(ex.id, "text").correct
+
+
+def _notebook_figures():
+    """Every figure the notebook draws, built as its cells build them."""
+    _, run = ch.receding_run()
+    wall, rate = ch.comparison("wall"), ch.comparison("rate")
+    return {"receding": ch.receding_horizon_figure(run), "noisy": ch.noisy_figure(ch.noisy_run()),
+            "memory": ch.memory_figure(ch.memory_study()),
+            "horizon": ch.horizon_stability_figure(*ch.horizon_stability()),
+            "comparison": ch.comparison_figure(wall, rate),
+            **{f"widget {W.name}": W.static() for W in ch.WIDGETS}}
+
+
+def test_figures_are_readable_on_a_projector():
+    """Every figure of the notebook: text >= 10 pt at display size, no legend over the data."""
+    from projector import legends_over_data, text_too_small
+
+    for name, fig in _notebook_figures().items():
+        assert not text_too_small(fig), (name, text_too_small(fig))
+        assert not legends_over_data(fig), (name, legends_over_data(fig))
