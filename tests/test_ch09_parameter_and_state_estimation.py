@@ -62,7 +62,7 @@ def test_comparison_view_bad_arguments():
 
 def test_one_step_widget_defaults_and_the_try_this_lesson():
     """Step 44: exact posterior 42 % at x < 0; with 30 particles the resampled share swings over seeds
-    (here 20 % and 60 %), with 10000 it is within 3 points of 42 %."""
+    (seeds 0-2: 60 %, 20 %, 47 %), with 10000 it is within 3 points of 42 %."""
     w = ch.ONE_STEP.widget()
     r = w.result
     assert isinstance(r.data, ch.OneStepData)
@@ -135,6 +135,15 @@ def test_joint_run_least_squares_biased_ml_and_filters_not():
     for res in (j.ekf, j.ukf):
         sd = np.sqrt(np.diag(res.P[-1]))[1:]
         assert np.all(np.abs(res.x[-1, 1:] - [0.9, 0.5]) < 4 * sd)
+
+
+def test_joint_band_one_run_leaves_it_often_but_across_runs_it_holds_the_truth_95_percent():
+    """The 9.6.3 text: in one run the truth is outside b's 2 sd band at most steps after k = 100 (the error is
+    correlated in time), while over 20 seeded runs the band holds the truth in 95-100 % of them."""
+    share = ch.band_share(ch.joint_run().ekf)
+    assert share[1] < 0.5 < share[0]
+    cover = ch.joint_coverage(n_runs=20, steps=(100, 300, 600))
+    assert cover.shape == (3, 2) and np.all(cover >= 0.9)
 
 
 def test_one_update_iekf_fixes_the_precise_case_and_ukf_the_wide_one():

@@ -307,7 +307,8 @@ def tracking_monte_carlo_figure(mcs):
         ax.set_xlabel("time step k")
         ax.set_ylabel("average NEES over the runs (n = 4)")
         ax.set_title(f"bearing noise {mc.sigma_b_deg:g}°")
-        ax.legend(fontsize=9, loc="upper right", ncol=2)
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncol=5, fontsize=10,
+               frameon=False)                  # below the panels: the curves fill the upper half of each
     _no_minor_ticks(fig.axes)
     return fig
 
@@ -544,10 +545,10 @@ def degeneracy_figure(d: DegeneracyStudy):
     ax.set_xlabel("time step k")
     ax.set_ylabel("effective sample size")
     ax.set_title(f"growth model, N = {d.n_particles}: weight degeneracy")
-    ax.legend(fontsize=9)
+    ax.legend(fontsize=9, loc="center right", bbox_to_anchor=(1.0, 0.33))
     k2 = np.arange(1, d.unique_plain.size + 1)
     ax2.semilogy(k2, d.unique_plain, color="tab:red", lw=2, label="resampling only")
-    ax2.semilogy(k2, d.unique_rough, color="tab:green", lw=2, ls="--", label="with roughening K = 0.2")
+    ax2.semilogy(k2, d.unique_rough, color="tab:green", lw=2, ls="--", label="with roughening γ = 0.2")
     ax2.set_xlabel("time step k")
     ax2.set_ylabel("distinct particle values")
     ax2.set_title("a constant (Q = 0): impoverishment")
@@ -565,7 +566,7 @@ def degeneracy_figure(d: DegeneracyStudy):
     ax3.set_xlabel("value of the constant")
     ax3.set_ylabel("fraction of particles below")
     ax3.set_title("the particles at k = 50 (distribution function)")
-    ax3.legend(fontsize=9, loc="upper left")
+    ax3.legend(fontsize=9, loc="lower right")
     _no_minor_ticks(fig.axes)
     return fig
 
@@ -707,7 +708,7 @@ def particle_count_figure(p: ParticleCountStudy):
     ax.set_xlabel("number of particles N")
     ax.set_ylabel("RMSE over 50 steps (median of 6 runs)")
     ax.set_title("growth model: how many particles are needed")
-    ax.legend(fontsize=9, loc="upper right")
+    ax.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=3, frameon=False)
     _no_minor_ticks(fig.axes)
     return fig
 
@@ -834,8 +835,8 @@ ONE_STEP = Widget(
     data_type=OneStepData,
     title="the particle filter at one step",
     try_this="At step 44 the posterior has two modes (42 % of it at x < 0); lower the particles to 30 and change "
-             "the seed: the ESS is about 9, the share of resampled particles at x < 0 swings between 20 and 60 %; "
-             "at 10000 it stays near 42 %.",
+             "the seed: the ESS is 7 to 10, the share of resampled particles at x < 0 swings between about 15 and "
+             "65 % (seeds 0-5); at 10000 it stays within a point or two of 42 %.",
     moves=({"n_particles": 30}, {"n_particles": 100000}, {"method": "multinomial"}, {"step": 30, "seed": 5}),
 )
 
@@ -991,7 +992,7 @@ def ml_figure(s: MLStudy):
     ax.plot(e[0], e[1], color="tab:red", lw=1.5, label="2σ Cramér-Rao ellipse")
     ax.set_xlabel("process noise variance q")
     ax.set_ylabel("measurement noise variance r")
-    ax.set_title(f"KF log-likelihood minus its maximum (N = {ML_N})")
+    ax.set_title(f"KF log-likelihood minus its maximum (M = {ML_N} samples)")
     ax.legend(fontsize=9, loc="upper right")
     sd = math.sqrt(s.crb_r)
     ax2.hist(s.r_hat, bins=20, density=True, color="tab:blue", alpha=0.5,
@@ -1001,7 +1002,7 @@ def ml_figure(s: MLStudy):
     ax2.axvspan(LL_R - 2 * sd, LL_R + 2 * sd, color="gray", alpha=0.15, label="r ± 2 sqrt(CRB)")
     ax2.set_xlabel("estimate of r")
     ax2.set_ylabel("density")
-    ax2.set_title(f"q known, N = {LL_N}: spread of the ML estimate")
+    ax2.set_title(f"q known, M = {LL_N} samples: spread of the ML estimate")
     ax2.legend(fontsize=9, loc="upper right")
     return fig
 
@@ -1041,6 +1042,29 @@ def joint_run(seed: int = 0) -> JointRun:
                                                         [[r]], B=[[th[1]]], us=us_kf),
                         ekf.x[-1, 1:], positive=False)      # started at the filter's estimate
     return JointRun(us, xs, ys, ekf, ukf, np.array([-theta[0], theta[1]]), se, ml, (a, b))
+
+
+def band_share(res: ne.GaussianFilterResult, truth=(JOINT["a"], JOINT["b"]), start: int = 100) -> np.ndarray:
+    """Share of the steps ``k >= start`` of one run at which ``|estimate - truth| <= 2 sd``, for ``a`` and ``b``."""
+    sd = np.sqrt(np.stack([res.P[start:, 1, 1], res.P[start:, 2, 2]], axis=1))
+    return np.mean(np.abs(res.x[start:, 1:3] - np.asarray(truth)) <= 2 * sd, axis=0)
+
+
+def joint_coverage(n_runs: int = 20, steps=(100, 300, 600)) -> np.ndarray:
+    """Over ``n_runs`` seeded runs (seeds 0, 1, ...), the share in which the truth lies inside the augmented
+    EKF's ``±2 sd`` at each of ``steps`` (1-based), for ``a`` and ``b``: an array of shape (len(steps), 2)."""
+    a, b, q, r, N = JOINT["a"], JOINT["b"], JOINT["q"], JOINT["r"], JOINT["N"]
+    hits = np.zeros((len(steps), 2))
+    for seed in range(n_runs):
+        rng = np.random.default_rng(seed)          # the same draws as joint_run(seed)
+        us = np.sign(rng.standard_normal(N))
+        plant = ne.augmented_first_order_model(us, q=q, r=r, a=a, b=b, x0=(0.0,), P0=(0.01,))
+        _, ys, _ = ne.simulate_model(plant, N, rng, x_start=[0.0])
+        ekf = ne.extended_kalman_filter(ne.augmented_first_order_model(us, q=q, r=r), ys)
+        for i, k in enumerate(steps):
+            sd = np.sqrt([ekf.P[k - 1, 1, 1], ekf.P[k - 1, 2, 2]])
+            hits[i] += np.abs(ekf.x[k - 1, 1:3] - [a, b]) <= 2 * sd
+    return hits / n_runs
 
 
 def joint_figure(j: JointRun):
@@ -1187,7 +1211,7 @@ EXERCISES = (
                "r2 = x_[0]**2 + x_[1]**2\n"
                "solution = np.array([[x_[0] / np.sqrt(r2), x_[1] / np.sqrt(r2), 0, 0], [-x_[1] / r2, x_[0] / r2, 0, 0]])\n"
                "h_ = lambda z: np.array([np.hypot(z[0], z[1]), np.arctan2(z[1], z[0])])\n"
-               "print('finite differences agree:', bool(np.allclose(numdiff.jacobian(h_, x_), solution, atol=1e-8)))",
+               "print('H by central differences, to 6 decimals:', (np.round(numdiff.jacobian(h_, x_), 6) + 0.0).tolist())",
         wrong=((np.array([[0.6, 0.8, 0, 0], [-0.8, 0.6, 0, 0]]), "factor 1/r"),
                (np.array([[0.6, 0.8, 0, 0], [400 / 500**2, -300 / 500**2, 0, 0]]), "wrong sign"),
                (np.zeros((4, 2)), "transposed"))),
@@ -1206,8 +1230,8 @@ EXERCISES = (
         solution=_rls_solution, expects="a symmetric 3 x 3 matrix",
         worked="theta_rls, P_rls, theta_kf, P_kf = ch.rls_as_kalman()     # R = 0.3, P_KF(0) = 0.3 * 100 I\n"
                "solution = 0.3 * P_rls\n"
-               "print('estimates agree:', bool(np.allclose(theta_rls, theta_kf)), '; P_kf = 0.3 P_rls:',\n"
-               "      bool(np.allclose(P_kf, solution)))",
+               "print('theta_rls', np.round(theta_rls, 5).tolist(), ' theta_kf', np.round(theta_kf, 5).tolist())\n"
+               "print(f'P_kf / P_rls elementwise: {(P_kf / P_rls).min():.6f} to {(P_kf / P_rls).max():.6f}')",
         wrong=((rls_as_kalman()[1], "ERRATA 9-1"), (np.eye(2), "shape"))),
     Exercise(
         id="9.5", title="an observer that is fast and still accurate (open)",
