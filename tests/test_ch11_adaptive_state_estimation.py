@@ -28,6 +28,8 @@ def test_manoeuvre_widget_moves_recompute_and_the_default_shows_the_lesson():
     d = ch.MANOEUVRE.render().data
     k0, k1 = d.turn
     assert d.signal[k0 + 5:k1].mean() > 0.7 and d.signal[20:k0].mean() < 0.35   # P(turn) rises only in the turn
+    above = np.flatnonzero(d.signal[10:] > 0.5) + 10           # "above 0.5 only from 4 s into the turn to ~20 s after"
+    assert above.min() >= k0 and above.max() <= k1 + 25
 
 
 def test_qr_widget_readout_and_the_lesson_of_try_this():

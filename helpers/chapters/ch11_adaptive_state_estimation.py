@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import matplotlib.ticker
 import numpy as np
 import scipy.optimize
 import scipy.stats
@@ -404,12 +405,17 @@ def tradeoff_figure(tr: Tradeoff):
     for label, (vals, rms, peak) in tr.families.items():
         color, marker = styles[label]
         ax.loglog(rms, peak, marker=marker, color=color, lw=1.5, ms=7, label=label)
+        offset, ha = ((-6, -14), "right") if label == "single KF, q" else ((5, 5), "left")   # off the other curve
         for v, x, y in zip(vals, rms, peak):
-            ax.annotate(f"{v:g}", (x, y), textcoords="offset points", xytext=(5, 5), fontsize=9, color=color)
+            ax.annotate(f"{v:g}", (x, y), textcoords="offset points", xytext=offset, ha=ha, fontsize=10, color=color)
     ax.set_xlabel("RMS position error on the straight leg (m)")
     ax.set_ylabel("peak position error in the turn (m)")
     ax.set_title("Straight-leg accuracy against manoeuvre error (30 runs; lower left is better)")
     ax.legend(loc="upper right", fontsize=10)
+    for axis in (ax.xaxis, ax.yaxis):            # plain numbers (2.5, 3, 4, 5 m), not 3 x 10^0
+        axis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+        axis.set_minor_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+    ax.tick_params(which="minor", labelsize=10)
     return fig
 
 
@@ -434,7 +440,7 @@ def mode_probability_figure(sc: Scenario):
     a1.legend(loc="center right", fontsize=9)
     a2.set_ylabel("position error (m)")
     a2.set_title("combined estimate")
-    a2.set_ylim(0.1, 300)
+    a2.set_ylim(0.1, 50)
     return fig
 
 
@@ -685,7 +691,8 @@ def estimator_comparison_figure(results):
                 ax.set_xlabel("time (s)")
             if j == 0:
                 ax.set_ylabel(f"{what} ({'m$^2$/s$^4$' if what == 'q' else 'm$^2$'})")
-    axes[0, 0].legend(loc="lower right", fontsize=9)
+    # the legend goes into the panel whose q is known (nearly empty): in the first it covered Sage-Husa's q
+    axes[0, 1].legend(*axes[0, 0].get_legend_handles_labels(), loc="lower center", fontsize=10)
     return fig
 
 
@@ -802,8 +809,9 @@ MANOEUVRE = Widget(
               "p_switch": LogControl("switch prob. p", -4, -0.5), "seed": IntControl("seed", 0, 99)},
     data_type=ManoeuvreData,
     title="manoeuvring target",
-    try_this="Switch the filter: the straight-tuned KF lags by ~100 m in the turn, the turn-tuned KF is noisy on the "
-             "straight legs, the IMM keeps both small and its turn probability rises only during the turn.",
+    try_this="Switch the filter: the straight-tuned KF lags by over 100 m in the turn (peak 123 m), the turn-tuned KF "
+             "is noisier on the straight legs (4.6 m against 2.3 m before the turn), the IMM keeps both small (3.2 m, "
+             "peak 11 m) and its turn probability is above 0.5 only from 4 s into the turn to about 20 s after it.",
     moves=({"filter": "KF (q straight)"}, {"filter": "adaptive Q", "turn_rate": 8.0},
            {"p_switch": 0.3, "q_turn": 0.1}),
 )
@@ -881,9 +889,10 @@ def _ex3_check(answer):
         return wrong(f"expected one number r, got shape {a.shape}")
     return matrix_feedback(
         a.reshape(()), _ex3_solution(), rtol=1e-4, what="r",
-        known=[(EXERCISE_AUTOCOV[0, 0, 0], "that is C_0 = C M C^T + r: subtract C (M C^T), estimated from C_1 and C_2 first"),
+        known=[(EXERCISE_AUTOCOV[0, 0, 0], "that is Gamma_0 = C M C^T + r: subtract C (M C^T), estimated from "
+                                           "Gamma_1 and Gamma_2 first"),
                (EXERCISE_AUTOCOV[0, 0, 0] - float((_cv1()["C"] @ EXERCISE_GAIN)[0, 0]) * EXERCISE_AUTOCOV[0, 0, 0],
-                "C (K C_0) is only part of C (M C^T): M C^T = K C_0 + O^+ [C_1; C_2]")])
+                "C (K Gamma_0) is only part of C (M C^T): M C^T = K Gamma_0 + O^+ [Gamma_1; Gamma_2]")])
 
 
 def _ex4_metrics(answer):
@@ -935,7 +944,7 @@ EXERCISES = (
         id="11.3", title="Mehra's R from three autocovariances",
         statement="The constant-velocity filter of the chapter runs with the fixed gain `K = ch.EXERCISE_GAIN` (tuned with "
                   "$q = 0.005$, $r = 0.5$). Its innovations have the autocovariances `C_hat = ch.EXERCISE_AUTOCOV` "
-                  "($C_0, C_1, C_2$, exact). Estimate $r$ by Mehra's method (steps 1 and 2).",
+                  "($\\Gamma_0, \\Gamma_1, \\Gamma_2$, exact). Estimate $r$ by Mehra's method (steps 1 and 2).",
         checker=_ex3_check, solution=_ex3_solution, expects="a number (m^2)",
         worked="t_ = km.constant_velocity_model(1.0, 0.05, 2.0)\n"
                "O_ = np.vstack([t_['C'] @ t_['A'], t_['C'] @ t_['A'] @ (np.eye(2) - ch.EXERCISE_GAIN @ t_['C']) @ t_['A']])\n"
@@ -943,7 +952,7 @@ EXERCISES = (
                "solution = float(ch.EXERCISE_AUTOCOV[0, 0, 0] - (t_['C'] @ MCt_)[0, 0])                     # step 2\n"
                "print(f'r = {solution:.6g}; mehra_estimate gives '\n"
                "      f\"{ae.mehra_estimate(ch.EXERCISE_AUTOCOV, t_['A'], t_['C'], ch.EXERCISE_GAIN, G=t_['G']).R[0, 0]:.6g}\")",
-        wrong=((float(EXERCISE_AUTOCOV[0, 0, 0]), "C_0 = C M C^T + r"), ("two", "expected numbers"))),
+        wrong=((float(EXERCISE_AUTOCOV[0, 0, 0]), "Gamma_0 = C M C^T + r"), ("two", "expected numbers"))),
     Exercise(
         id="11.4", title="design an IMM for a hard turn",
         statement="Choose the IMM's `q_straight`, `q_turn` and switch probability `p` (two CV modes, "
