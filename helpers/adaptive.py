@@ -22,13 +22,14 @@ widget callback.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 
 from .identification import _rls_step, check_lambda
-from .validation import as_vector, check_int, check_scalar
+from .validation import as_array, as_vector, check_int, check_scalar
 
 # ----------------------------------------------------------------------------------------
 # 1. Gain scheduling
@@ -41,13 +42,13 @@ VALVE_U_MAX = 2.0
 def valve(u):
     """The nonlinear valve of Astrom & Wittenmark's gain-scheduling example: flow ``f(u) = u^4``,
     the opening clipped to ``[0, VALVE_U_MAX]``."""
-    return np.clip(u, 0.0, VALVE_U_MAX) ** 4
+    return np.clip(as_array("u", u), 0.0, VALVE_U_MAX) ** 4
 
 
 def valve_gain(v):
     """Local slope ``f'(u0) = 4 u0^3`` of the valve at the opening ``u0 = v^(1/4)`` that gives the
     steady flow ``v`` (in steady state ``y = v``, since the process ``1/(s+1)^3`` has unit gain)."""
-    return 4.0 * np.asarray(v, dtype=float) ** 0.75
+    return 4.0 * as_array("v", v) ** 0.75
 
 
 def _lag3(h: float):
@@ -148,7 +149,9 @@ class MRASResult:
 
 def square_wave(t, period: float = 20.0, amplitude: float = 1.0) -> np.ndarray:
     """``+amplitude`` on the first half of each period, ``-amplitude`` on the second."""
-    t = np.asarray(t, dtype=float)
+    t = as_array("t", t)
+    period = check_scalar("period", period, low=0.0, low_open=True)
+    amplitude = check_scalar("amplitude", amplitude)
     return np.where(np.mod(t, period) < period / 2, amplitude, -amplitude)
 
 
@@ -269,6 +272,9 @@ def pole_placement(a1, a2, b0, b1, am1, am2, ao: float = 0.0):
         ``"B: ..."`` if ``A`` and ``B`` have (nearly) a common factor -- the Sylvester matrix
         is singular -- or ``B(1) = 0``.
     """
+    for name, value in zip(("a1", "a2", "b0", "b1", "am1", "am2", "ao"), (a1, a2, b0, b1, am1, am2, ao)):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            check_scalar(name, value)                 # raises "<name>: must be a real number"
     M = np.array([[1.0, b0, 0.0], [a1, b1, b0], [a2, 0.0, b1]])
     rhs = np.array([am1 + ao - a1, am2 + am1 * ao - a2, am2 * ao])
     if not np.all(np.isfinite(M)):

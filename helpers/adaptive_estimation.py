@@ -347,6 +347,9 @@ def nis_fading_band(lam: float, m: int, level: float):
     ``eps_bar`` has mean ``m / (1 - lam)`` and variance ``2 m / (1 - lam^2)``; it is matched
     by ``chi2(nu) / (1 + lam)`` with ``nu = m (1 + lam) / (1 - lam)`` (same two moments).
     """
+    lam = check_scalar("lam", lam, low=0.0, high=1.0, high_open=True)
+    m = check_int("m", m, low=1)
+    level = check_scalar("level", level, low=0.0, high=1.0, low_open=True, high_open=True)
     dof = m * (1 + lam) / (1 - lam)
     a = (1 - level) / 2
     lo, hi = scipy.stats.chi2.ppf([a, 1 - a], dof) / (1 + lam)

@@ -37,6 +37,19 @@ def _short(value, limit: int = 60) -> str:
     return text if len(text) <= limit else text[:limit] + "..."
 
 
+def as_array(name: str, value, *, finite: bool = False) -> np.ndarray:
+    """Return ``value`` as a float ``ndarray`` of any shape (a scalar gives a 0-D array).
+
+    For arguments that are elementwise (a time grid, a membership grade, an angle): a value that
+    is not real-numeric raises ``ValueError("<name>: must be numeric ...")`` instead of numpy's
+    anonymous "could not convert string to float". ``finite=True`` also rejects NaN and inf.
+    """
+    arr = _floats(name, value)
+    if finite and not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: must be finite (contains NaN or inf)")
+    return arr
+
+
 def as_matrix(name: str, value, *, shape=None, square: bool = False) -> np.ndarray:
     """Return ``value`` as a finite 2-D float array, checking its shape.
 

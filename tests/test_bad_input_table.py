@@ -33,7 +33,7 @@ NOT_ALGORITHMS = {"widgets", "plotting", "manifest", "seedmap", "exercises", "va
 KNOWN_GAPS = {
     # merged after the table was written (chapter 9, the gain-scheduling valve of issue 23, the fast
     # UKF step of issue 21): the same two kinds of gap, listed so that the figure stays honest
-    "adaptive.valve", "adaptive.valve_gain", "unscented.ukf_step_additive",
+    "unscented.ukf_step_additive",
     "nonlinear_estimation.effective_sample_size", "nonlinear_estimation.innovation_log_likelihood",
     "nonlinear_estimation.measurement_positions", "nonlinear_estimation.ml_noise_variance",
     "nonlinear_estimation.rts_smoother", "nonlinear_estimation.wrap_angle",
@@ -42,7 +42,7 @@ KNOWN_GAPS = {
     "nonlinear_estimation.unscented_filter",
     # numpy's / Python's anonymous conversion error ("could not convert string to float"): convert with
     # helpers.validation.as_matrix / as_vector / check_scalar, which name the argument
-    "adaptive.square_wave", "adaptive_estimation.mode_probabilities", "classic.expm_small",
+    "classic.expm_small",
     "classic.poly_str", "classic.ss_evaluate", "classic.zpk", "consensus.disagreement",
     "consensus.leader_circle", "consensus.leader_ramp", "consensus.leader_static",
     "consensus.leader_tracking", "consensus.lti_trajectory", "consensus.min_pairwise_distance",
@@ -55,7 +55,7 @@ KNOWN_GAPS = {
     "state_space.check_poles", "state_space.fmt_complex", "unscented.compare_methods", "unscented.pendulum_f",
     "unscented.pendulum_g", "unscented.polar_to_cartesian", "unscented.unscented_kalman_filter",
     # take objects, callables, generators or names; or name a different argument than the signature's
-    "adaptive.pole_placement", "adaptive_estimation.nis_fading_band", "classic.check_proper",
+    "classic.check_proper",
     "classic.interconnect", "consensus.taylor_steps", "digital_filters.kaiser_bands",
     "digital_filters.response", "digital_filters.round_coefficients", "fuzzy_control.fuzzy_pd_controller",
     "fuzzy_control.fuzzy_pd_linearization", "fuzzy_control.simulate_loop", "fuzzy_control.ts_rmse",
@@ -72,6 +72,14 @@ KNOWN_GAPS = {
     "signals.probe_causality", "signals.probe_linearity", "signals.probe_memory",
     "signals.probe_time_invariance", "unscented.columnwise", "unscented.format_comparison",
     "unscented.polar_to_cartesian_jacobian",
+}
+
+
+#: Hand-written bad-input cases (``module.function`` -> a call of ``f`` with a bad argument), for the
+#: functions where a string is not the natural bad input (objects, callables, generators, names) or
+#: is valid input (a rule text). Checked by the same rule: ``ValueError`` naming an argument of ``f``.
+HAND_CASES = {
+    "adaptive_estimation.mode_probabilities": lambda f: f("mu", "abc"),   # name: the caller's label
 }
 
 
@@ -93,16 +101,14 @@ def required(f):
             if p.default is inspect.Parameter.empty and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)]
 
 
-def bad_input_case(f) -> tuple[bool, str]:
-    """Call ``f`` with ``"abc"`` for every required argument: (passes, what happened)."""
-    params = required(f)
+def raises_named(f, call) -> tuple[bool, str]:
+    """Run ``call()``: (passes, what happened). It passes when it raises ``ValueError`` whose message
+    starts with the name of an argument of ``f`` (or several, comma-separated)."""
     names = list(inspect.signature(f).parameters)
-    args = ["abc" for p in params if p.kind is not p.KEYWORD_ONLY]
-    kwargs = {p.name: "abc" for p in params if p.kind is p.KEYWORD_ONLY}
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            f(*args, **kwargs)
+            call()
     except ValueError as exc:
         head = re.split(r"[:(\[]", str(exc), maxsplit=1)[0]
         named = [w.strip() for w in head.split(",")]
@@ -113,11 +119,27 @@ def bad_input_case(f) -> tuple[bool, str]:
     return False, "no error"
 
 
+def bad_input_case(f) -> tuple[bool, str]:
+    """Call ``f`` with ``"abc"`` for every required argument: (passes, what happened)."""
+    params = required(f)
+    args = ["abc" for p in params if p.kind is not p.KEYWORD_ONLY]
+    kwargs = {p.name: "abc" for p in params if p.kind is p.KEYWORD_ONLY}
+    return raises_named(f, lambda: f(*args, **kwargs))
+
+
 FUNCTIONS = [(q, f) for q, f in public_functions() if required(f)]
 
 
+def function_case(q, f) -> tuple[bool, str]:
+    """The generic string case, or else the hand-written one of :data:`HAND_CASES`."""
+    ok, what = bad_input_case(f)
+    if not ok and q in HAND_CASES:
+        ok, what = raises_named(f, lambda: HAND_CASES[q](f))
+    return ok, what
+
+
 def test_bad_input_table(capsys):
-    results = {q: bad_input_case(f) for q, f in FUNCTIONS}
+    results = {q: function_case(q, f) for q, f in FUNCTIONS}
     passing = sorted(q for q, (ok, _) in results.items() if ok)
     with capsys.disabled():
         print(f"\n{len(passing)} of {len(results)} public functions have bad-input cases "
@@ -126,3 +148,13 @@ def test_bad_input_table(capsys):
     assert not new_gaps, f"public functions without a bad-input case naming the argument: {new_gaps}"
     fixed = sorted(q for q in KNOWN_GAPS if results.get(q, (True,))[0])
     assert not fixed, f"remove these from KNOWN_GAPS (they pass now, or no longer exist): {fixed}"
+
+
+def test_hand_cases_pass():
+    """Every hand-written case names a public function and raises ``ValueError`` naming an argument."""
+    functions = dict(FUNCTIONS)
+    unknown = sorted(set(HAND_CASES) - set(functions))
+    assert not unknown, f"HAND_CASES for functions that do not exist (or take no required argument): {unknown}"
+    failing = {q: what for q in HAND_CASES
+               for ok, what in [raises_named(functions[q], lambda q=q: HAND_CASES[q](functions[q]))] if not ok}
+    assert not failing, f"hand-written bad-input cases that do not raise ValueError naming an argument: {failing}"
