@@ -46,7 +46,7 @@ import scipy.linalg
 import scipy.optimize
 import scipy.signal
 
-from .validation import as_vector, check_int, check_scalar
+from .validation import as_array, as_complex, as_vector, check_int, check_scalar
 
 # ----------------------------------------------------------------------------------------
 # 1. Transfer functions
@@ -145,7 +145,7 @@ class TransferFunction:
 
 def poly_str(p, var: str = "s", digits: int = 4) -> str:
     """``[1, 3, 2] -> 's^2 + 3 s + 2'`` (for readouts and notebook prints)."""
-    p = np.asarray(p, dtype=float)
+    p = np.atleast_1d(as_array("p", p))
     n = p.size - 1
     terms = []
     for k, c in enumerate(p):
@@ -181,10 +181,10 @@ def tf(num, den, delay: float = 0.0) -> TransferFunction:
     return TransferFunction(num / lead, den / lead, delay)
 
 
-def zpk(zeros_, poles_, gain: float, delay: float = 0.0) -> TransferFunction:
+def zpk(zeros, poles, gain: float, delay: float = 0.0) -> TransferFunction:
     """``gain * prod(s - z) / prod(s - p)``; complex roots must come in conjugate pairs."""
-    z = np.atleast_1d(np.asarray(zeros_, dtype=complex))
-    p = np.atleast_1d(np.asarray(poles_, dtype=complex))
+    z = np.atleast_1d(as_complex("zeros", zeros))
+    p = np.atleast_1d(as_complex("poles", poles))
     for name, r in (("zeros", z), ("poles", p)):
         if not np.all(np.isfinite(r)):
             raise ValueError(f"{name}: must be finite (contains NaN or inf)")
@@ -355,8 +355,8 @@ def interconnect(G1, G2, kind: str, sign: int = -1):
     ``kind="series"``: ``G2 G1``; ``"parallel"``: ``G1 + G2``; ``"feedback"``: ``G1/(1 - sign G1 G2)``
     with ``G1`` forward (strictly proper or ``G2`` strictly proper, so no algebraic loop).
     """
-    A1, B1, C1, D1 = state_space(G1)
-    A2, B2, C2, D2 = state_space(G2)
+    A1, B1, C1, D1 = state_space(check_proper("G1", G1))
+    A2, B2, C2, D2 = state_space(check_proper("G2", G2))
     n1, n2 = A1.shape[0], A2.shape[0]
     Z12, Z21 = np.zeros((n1, n2)), np.zeros((n2, n1))
     if kind == "series":
@@ -388,7 +388,8 @@ def interconnect(G1, G2, kind: str, sign: int = -1):
 
 def ss_evaluate(A, B, C, D, s) -> np.ndarray:
     """``C (sI - A)^{-1} B + D`` of a SISO realization at points ``s`` (vectorized)."""
-    s = np.atleast_1d(np.asarray(s, dtype=complex))
+    s = np.atleast_1d(as_complex("s", s))
+    A, B, C, D = as_array("A", A), as_array("B", B), as_array("C", C), as_array("D", D)
     n = A.shape[0]
     if n == 0:
         return np.full(s.shape, D.item(), dtype=complex)
@@ -438,7 +439,9 @@ def expm_small(M) -> np.ndarray:
     makes ``||M / 2^j||_1 <= 1/2``, where the (6, 6) approximant's relative error is below 1e-15;
     the tests compare it with ``scipy.linalg.expm`` on random and defective matrices.
     """
-    M = np.asarray(M, dtype=float)
+    M = as_array("M", M)
+    if M.ndim != 2 or M.shape[0] != M.shape[1]:
+        raise ValueError(f"M: must be a square matrix, got shape {M.shape}")
     norm = np.max(np.sum(np.abs(M), axis=0)) if M.size else 0.0
     j = max(0, int(np.ceil(np.log2(norm / 0.5)))) if norm > 0.5 else 0
     X = M / 2.0 ** j
@@ -995,14 +998,14 @@ def _real_roots(p, tol: float = 1e-9) -> list:
 # ----------------------------------------------------------------------------------------
 
 
-def _check_locus_loop(L) -> TransferFunction:
-    L = check_proper("L", L)
+def _check_locus_loop(L, name: str = "L") -> TransferFunction:
+    L = check_proper(name, L)
     if L.delay:
-        raise ValueError("L: the root locus is drawn for rational loops (no delay)")
+        raise ValueError(f"{name}: the root locus is drawn for rational loops (no delay)")
     if not np.any(L.num):
-        raise ValueError("L: the zero loop has no root locus")
+        raise ValueError(f"{name}: the zero loop has no root locus")
     if L.num.size == L.den.size and L.num[0] < 0:
-        raise ValueError("L: 1 + K n0 of the leading coefficient vanishes at K = -1/n0 > 0 (biproper loop "
+        raise ValueError(f"{name}: 1 + K n0 of the leading coefficient vanishes at K = -1/n0 > 0 (biproper loop "
                          "with negative high-frequency gain); the locus passes through infinity")
     return L
 

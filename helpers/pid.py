@@ -76,7 +76,7 @@ def ultimate_gain(G) -> tuple[float, float]:
 
     Returns ``(Ku, wu)``; the ultimate period is ``Pu = 2 pi / wu``.
     """
-    G = _check_locus_loop(G)
+    G = _check_locus_loop(G, "G")
     if not np.all(closed_loop_poles(G, 1e-9 * max(1.0, 1.0 / max(abs(zpk_gain(G)), 1e-300))).real < 0):
         raise ValueError("G: the loop K G is unstable for small K > 0; the ultimate-gain experiment starts "
                          "from a stable proportional loop")

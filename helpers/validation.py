@@ -50,6 +50,20 @@ def as_array(name: str, value, *, finite: bool = False) -> np.ndarray:
     return arr
 
 
+def as_complex(name: str, value) -> np.ndarray:
+    """Return ``value`` as a complex ``ndarray`` of any shape (poles, zeros, points of the s- or
+    z-plane), or ``ValueError("<name>: must be numeric ...")`` instead of Python's anonymous
+    "complex() arg is a malformed string"."""
+    if isinstance(value, np.ndarray) and value.dtype.kind in "fiubc":
+        return np.asarray(value, dtype=complex)                   # the hot path
+    if value is None or isinstance(value, (str, bytes)):
+        raise ValueError(f"{name}: must be numeric (an array of real or complex numbers), got {_short(value)}")
+    try:
+        return np.asarray(value, dtype=complex)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(f"{name}: must be numeric (an array of real or complex numbers), got {_short(value)}") from None
+
+
 def as_matrix(name: str, value, *, shape=None, square: bool = False) -> np.ndarray:
     """Return ``value`` as a finite 2-D float array, checking its shape.
 

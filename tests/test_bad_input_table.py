@@ -42,8 +42,7 @@ KNOWN_GAPS = {
     "nonlinear_estimation.unscented_filter",
     # numpy's / Python's anonymous conversion error ("could not convert string to float"): convert with
     # helpers.validation.as_matrix / as_vector / check_scalar, which name the argument
-    "classic.expm_small",
-    "classic.poly_str", "classic.ss_evaluate", "classic.zpk", "consensus.disagreement",
+    "consensus.disagreement",
     "consensus.leader_circle", "consensus.leader_ramp", "consensus.leader_static",
     "consensus.leader_tracking", "consensus.lti_trajectory", "consensus.min_pairwise_distance",
     "digital_filters.measure", "fuzzy_control.target_function", "fuzzy_inference.defuzz",
@@ -55,8 +54,7 @@ KNOWN_GAPS = {
     "state_space.check_poles", "state_space.fmt_complex", "unscented.compare_methods", "unscented.pendulum_f",
     "unscented.pendulum_g", "unscented.polar_to_cartesian", "unscented.unscented_kalman_filter",
     # take objects, callables, generators or names; or name a different argument than the signature's
-    "classic.check_proper",
-    "classic.interconnect", "consensus.taylor_steps", "digital_filters.kaiser_bands",
+    "consensus.taylor_steps", "digital_filters.kaiser_bands",
     "digital_filters.response", "digital_filters.round_coefficients", "fuzzy_control.fuzzy_pd_controller",
     "fuzzy_control.fuzzy_pd_linearization", "fuzzy_control.simulate_loop", "fuzzy_control.ts_rmse",
     "fuzzy_inference.gensurf", "fuzzy_inference.parse_rule", "fuzzy_inference.rule_to_text",
@@ -64,7 +62,7 @@ KNOWN_GAPS = {
     "graphs.format_components", "kalman.consistency_verdict", "lqr.care_residual", "lqr.dlqr_gain",
     "lqr.riccati_rhs", "matrix_algebra.format_table", "matrix_algebra.relative_residual", "mpc.violation",
     "optimization.grid_2d", "optimization.kkt_active_set", "optimization.kkt_residuals",
-    "optimization.solve_eq_qp", "optimization.trial_and_error", "pid.ultimate_gain", "sampled_data.ackermann",
+    "optimization.solve_eq_qp", "optimization.trial_and_error", "sampled_data.ackermann",
     "sampled_data.check_poly", "sampled_data.closed_loop_poles", "sampled_data.closed_loop_ss",
     "sampled_data.noise_gain", "sampled_data.pid_loop", "sampled_data.pid_polynomials",
     "sampled_data.sampling_zero_limits", "sampled_data.ss_to_tf", "signals.classify_system",
@@ -80,6 +78,7 @@ KNOWN_GAPS = {
 #: is valid input (a rule text). Checked by the same rule: ``ValueError`` naming an argument of ``f``.
 HAND_CASES = {
     "adaptive_estimation.mode_probabilities": lambda f: f("mu", "abc"),   # name: the caller's label
+    "classic.check_proper": lambda f: f("G", "abc"),
 }
 
 
