@@ -45,7 +45,7 @@ import scipy.sparse.csgraph
 import scipy.special
 
 from . import graphs
-from .validation import as_matrix, check_int, check_scalar
+from .validation import as_array, as_matrix, as_vector, check_int, check_scalar
 
 # ----------------------------------------------------------------------------------------
 # 0. Shared pieces
@@ -103,6 +103,11 @@ def taylor_steps(M, z0, h: float, num: int) -> np.ndarray:
     number of nonzeros (the scheme of Al-Mohy & Higham 2011 with the exact 1-norm, which
     for a Laplacian is just twice the largest degree).
     """
+    if not scipy.sparse.issparse(M):
+        M = scipy.sparse.csr_matrix(as_matrix("M", M, square=True))
+    z0 = as_array("z0", z0)
+    h = check_scalar("h", h)
+    num = check_int("num", num, low=1)
     n = M.shape[0]
     mu = float(M.diagonal().sum()) / n
     Ms = (M - mu * scipy.sparse.identity(n, format="csr")).tocsr()
@@ -137,12 +142,17 @@ def lti_trajectory(M, z0, t) -> np.ndarray:
     matrix products; larger (or sparse) ``M``: :func:`taylor_steps`, sparse products only,
     never forming the exponential.
     """
-    z0 = np.asarray(z0, dtype=float)
-    t = np.asarray(t, dtype=float)
+    z0 = as_array("z0", z0)
+    t = as_vector("t", t)
+    if t.size < 2:
+        raise ValueError(f"t: must have at least 2 points (a uniform grid), got {t.size}")
     h = float(t[1] - t[0])
-    if scipy.sparse.issparse(M) and M.shape[0] > DENSE_MAX or np.shape(M)[0] > DENSE_MAX:
+    sparse = scipy.sparse.issparse(M)
+    if not sparse:
+        M = as_matrix("M", M, square=True)
+    if M.shape[0] > DENSE_MAX:
         return taylor_steps(scipy.sparse.csr_matrix(M), z0, h, t.size)
-    M = M.toarray() if scipy.sparse.issparse(M) else np.asarray(M, float)
+    M = M.toarray() if sparse else M
     Phi = scipy.linalg.expm(M * h)
     out = np.empty((t.size,) + z0.shape)
     out[0] = z0
@@ -157,9 +167,11 @@ def disagreement(x, w=None) -> np.ndarray:
     ``w`` defaults to ``1/n`` (distance from the current average); pass the left Perron
     vector of a digraph for its invariant weighted average.
     """
-    x = np.asarray(x, float)
+    x = as_array("x", x)
+    if x.ndim < 2:
+        raise ValueError(f"x: must have shape (num, n[, d]) (time by agents), got {x.shape}")
     n = x.shape[1]
-    w = np.full(n, 1.0 / n) if w is None else np.asarray(w, float)
+    w = np.full(n, 1.0 / n) if w is None else as_vector("w", w, size=n)
     m = np.einsum("i,ti...->t...", w, x)
     return np.sqrt(np.sum((x - m[:, None, ...]) ** 2, axis=tuple(range(1, x.ndim))))
 
@@ -500,13 +512,13 @@ class Leader:
 
 def leader_static(p) -> Leader:
     """A leader at rest at ``p`` (scalar or a point)."""
-    p = np.atleast_1d(np.asarray(p, float))
+    p = np.atleast_1d(as_array("p", p))
     return Leader(np.zeros((1, 1)), np.ones(1), p[None, :], "static")
 
 
 def leader_ramp(p, v) -> Leader:
     """``p0(t) = p + v t`` (constant velocity ``v``)."""
-    p, v = np.atleast_1d(np.asarray(p, float)), np.atleast_1d(np.asarray(v, float))
+    p, v = np.atleast_1d(as_array("p", p)), np.atleast_1d(as_array("v", v))
     if p.shape != v.shape:
         raise ValueError(f"v: must have the shape of p {p.shape}, got {v.shape}")
     return Leader(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([1.0, 0.0]), np.stack([p, v]), "ramp")
@@ -514,7 +526,7 @@ def leader_ramp(p, v) -> Leader:
 
 def leader_circle(center, radius: float, omega: float) -> Leader:
     """Planar circle ``p0(t) = center + radius (cos(omega t), sin(omega t))``."""
-    center = np.asarray(center, float).reshape(2)
+    center = as_vector("center", center, size=2)
     radius = check_scalar("radius", radius, low=0.0)
     omega = check_scalar("omega", omega)
     S = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -omega ** 2, 0.0]])
@@ -620,7 +632,9 @@ class FormationRun:
 
 def min_pairwise_distance(p) -> np.ndarray:
     """``min_{i<j} ||p_i(t) - p_j(t)||`` at every time, for ``p`` of shape ``(num, n, d)``."""
-    p = np.asarray(p, float)
+    p = as_array("p", p)
+    if p.ndim != 3:
+        raise ValueError(f"p: must have shape (num, n, d), got {p.shape}")
     d2 = np.sum((p[:, :, None, :] - p[:, None, :, :]) ** 2, axis=-1)
     n = p.shape[1]
     iu = np.triu_indices(n, 1)
@@ -743,7 +757,7 @@ def leader_tracking(A, g, x0, leader: Leader, T: float, num: int = 301, *,
     feed-forward a leader at constant speed ``v`` is followed with the lag
     :func:`ramp_lag`; with it (every agent knows ``x0dot``) the error decays to 0.
     """
-    X0 = np.asarray(x0, float)
+    X0 = as_array("x0", x0)
     X0 = X0[:, None] if X0.ndim == 1 else X0
     return simulate_formation(A, np.zeros_like(X0), X0, T, num, g=g, leader=leader,
                               feedforward=feedforward)

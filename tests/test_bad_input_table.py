@@ -42,9 +42,6 @@ KNOWN_GAPS = {
     "nonlinear_estimation.unscented_filter",
     # numpy's / Python's anonymous conversion error ("could not convert string to float"): convert with
     # helpers.validation.as_matrix / as_vector / check_scalar, which name the argument
-    "consensus.disagreement",
-    "consensus.leader_circle", "consensus.leader_ramp", "consensus.leader_static",
-    "consensus.leader_tracking", "consensus.lti_trajectory", "consensus.min_pairwise_distance",
     "digital_filters.measure", "fuzzy_control.target_function", "fuzzy_inference.defuzz",
     "fuzzy_sets.complement", "fuzzy_sets.compose", "fuzzy_sets.dsigmf", "fuzzy_sets.gauss2mf",
     "fuzzy_sets.gaussmf", "fuzzy_sets.gbellmf", "fuzzy_sets.pimf", "fuzzy_sets.sigmf", "fuzzy_sets.smf",
@@ -54,7 +51,7 @@ KNOWN_GAPS = {
     "state_space.check_poles", "state_space.fmt_complex", "unscented.compare_methods", "unscented.pendulum_f",
     "unscented.pendulum_g", "unscented.polar_to_cartesian", "unscented.unscented_kalman_filter",
     # take objects, callables, generators or names; or name a different argument than the signature's
-    "consensus.taylor_steps", "digital_filters.kaiser_bands",
+    "digital_filters.kaiser_bands",
     "digital_filters.response", "digital_filters.round_coefficients", "fuzzy_control.fuzzy_pd_controller",
     "fuzzy_control.fuzzy_pd_linearization", "fuzzy_control.simulate_loop", "fuzzy_control.ts_rmse",
     "fuzzy_inference.gensurf", "fuzzy_inference.parse_rule", "fuzzy_inference.rule_to_text",
