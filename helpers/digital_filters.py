@@ -21,7 +21,7 @@ import numpy as np
 import scipy.signal
 
 from .signals import FrequencyResponse, check_fs, frequency_response, pole_radius, require_stable
-from .validation import as_vector, check_int, check_scalar
+from .validation import as_array, as_vector, check_int, check_scalar
 
 #: Filter kinds: FIR by window, Kaiser window (from a spec), least squares, Parks-McClellan;
 #: IIR Butterworth, Chebyshev type I and type II.
@@ -59,6 +59,13 @@ class FilterDesign:
 # ----------------------------------------------------------------------------------------
 # Argument checks
 # ----------------------------------------------------------------------------------------
+
+
+def _check_design(design) -> FilterDesign:
+    if not isinstance(design, FilterDesign):
+        raise ValueError(f"design: must be a FilterDesign (from a design_* function of helpers.digital_filters), "
+                         f"got {type(design).__name__}")
+    return design
 
 
 def check_cutoff(cutoff, fs: float, btype: str = "lowpass", name: str = "cutoff") -> tuple[float, ...]:
@@ -130,6 +137,8 @@ def kaiser_parameters(ripple_db: float, width: float, fs: float = 1.0) -> tuple[
 def kaiser_bands(cutoff, width: float, fs: float, btype: str) -> tuple[list, list]:
     """Pass and stop bands ``[(f1, f2), ...]`` (Hz) of a window design with transition bands
     ``cutoff +- width/2`` (for :func:`measure`)."""
+    cutoff = check_cutoff(cutoff, fs, btype)
+    width = check_scalar("width", width, low=0.0)
     edges = [0.0]
     for c in cutoff:
         edges += [c - width / 2, c + width / 2]
@@ -324,7 +333,7 @@ def iir_order_for_spec(kind: str, f_pass: float, f_stop: float, gpass: float, gs
 
 def response(design: FilterDesign, n_points: int = 2048, f=None) -> FrequencyResponse:
     """Frequency response (magnitude, phase, group delay) of a design, from its sections."""
-    if design.is_fir:
+    if _check_design(design).is_fir:
         return frequency_response(design.b, design.a, fs=design.fs, n_points=n_points, f=f)
     return frequency_response(None, sos=design.sos, fs=design.fs, n_points=n_points, f=f)
 
@@ -378,8 +387,10 @@ class SpecMeasure:
 
 def measure(design: FilterDesign, passband, stopband, n_points: int = 8192) -> SpecMeasure:
     """Measure a design on a dense grid of each band, given as ``[(f1, f2), ...]`` in Hz."""
+    design = _check_design(design)
+
     def grid(bands, name):
-        bands = np.atleast_2d(np.asarray(bands, dtype=float))
+        bands = np.atleast_2d(as_array(name, bands))
         if bands.shape[1] != 2 or np.any(bands[:, 1] < bands[:, 0]) or np.any(bands < 0) \
                 or np.any(bands > design.fs / 2):
             raise ValueError(f"{name}: must be intervals (f1, f2), 0 <= f1 <= f2 <= fs/2")
@@ -436,7 +447,7 @@ def round_coefficients(design: FilterDesign, frac_bits: int) -> RoundedCoefficie
     second-order sections each pair of poles depends only on its own two coefficients, so the
     rounding moves them by ``O(eps)``.
     """
-    if design.is_fir:
+    if _check_design(design).is_fir:
         raise ValueError("design: an FIR filter has no poles to move; pass an IIR design")
     frac_bits = check_int("frac_bits", frac_bits, low=1, high=52)
     step = 2.0 ** -frac_bits

@@ -28,7 +28,7 @@ import scipy.linalg
 from . import numdiff
 from .fuzzy_inference import MamdaniFIS, defuzz
 from .fuzzy_sets import gbellmf, trapmf
-from .validation import as_vector, check_int, check_scalar
+from .validation import as_array, as_vector, check_int, check_scalar
 
 # ----------------------------------------------------------------------------------------
 # 12.5.1 Vibration detection
@@ -293,6 +293,8 @@ def simulate_loop(controller, plant: Plant = Plant(), *, r: float = 1.0, T: floa
 
     The actuator saturates at ``|u| <= u_max``.  Returns ``(t, y, u)``.
     """
+    if not callable(controller):
+        raise ValueError(f"controller: must be callable as u = controller(e, de), got {type(controller).__name__}")
     dt = check_scalar("dt", dt, low=0.0, low_open=True)
     n = int(round(check_scalar("T", T, low=0.0, low_open=True) / dt))
     Ad, Bd = plant.discretize(dt)
@@ -327,8 +329,17 @@ def step_metrics(t, y, r: float = 1.0, *, band: float = 0.02) -> dict[str, float
             "final_error": float(e[-1])}
 
 
+def _check_fis(fis):
+    if not callable(getattr(fis, "evalfis", None)):
+        raise ValueError(f"fis: must be a fuzzy inference system with an evalfis method (e.g. a MamdaniFIS), "
+                         f"got {type(fis).__name__}")
+    return fis
+
+
 def fuzzy_pd_controller(fis: MamdaniFIS, Ke: float, Kd: float, Ku: float):
     """``u = Ku * FIS(clip(Ke e), clip(Kd de))``: scaled inputs saturate at the range edges."""
+    fis = _check_fis(fis)
+    Ke, Kd, Ku = check_scalar("Ke", Ke), check_scalar("Kd", Kd), check_scalar("Ku", Ku)
 
     def controller(e, de):
         z = np.clip([Ke * e, Kd * de], -1.0, 1.0)
@@ -339,6 +350,8 @@ def fuzzy_pd_controller(fis: MamdaniFIS, Ke: float, Kd: float, Ku: float):
 
 def fuzzy_pd_linearization(fis: MamdaniFIS, Ke: float, Kd: float, Ku: float) -> tuple[float, float]:
     """Equivalent linear PD gains ``(Kp, Kd_lin)``: the FIS slope at the origin times the scalings."""
+    fis = _check_fis(fis)
+    Ke, Kd, Ku = check_scalar("Ke", Ke), check_scalar("Kd", Kd), check_scalar("Ku", Ku)
     g = numdiff.gradient(lambda z: fis.evalfis(z), np.zeros(2), h=1e-3)
     return Ku * Ke * float(g[0]), Ku * Kd * float(g[1])
 
@@ -386,7 +399,7 @@ def ts_predict(x, centers, sigmas, p, q) -> np.ndarray:
 
 def target_function(x):
     """The nonlinear function identified in 12.3/12.4: ``sin(x) + 0.3 x``."""
-    x = np.asarray(x, dtype=float)
+    x = as_array("x", x)
     return np.sin(x) + 0.3 * x
 
 
@@ -413,7 +426,7 @@ def _premise_split(theta):
 
 def ts_rmse(theta, x, y) -> float:
     """Training RMSE of premises ``theta = [centers, log sigmas]`` with LS consequents."""
-    c, s = _premise_split(theta)
+    c, s = _premise_split(as_vector("theta", theta))
     p, q = ts_fit(x, y, c, s)
     return float(np.sqrt(np.mean((ts_predict(x, c, s, p, q) - y) ** 2)))
 

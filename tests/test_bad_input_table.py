@@ -42,7 +42,7 @@ KNOWN_GAPS = {
     "nonlinear_estimation.unscented_filter",
     # numpy's / Python's anonymous conversion error ("could not convert string to float"): convert with
     # helpers.validation.as_matrix / as_vector / check_scalar, which name the argument
-    "digital_filters.measure", "fuzzy_control.target_function", "fuzzy_inference.defuzz",
+    "fuzzy_inference.defuzz",
     "fuzzy_sets.complement", "fuzzy_sets.compose", "fuzzy_sets.dsigmf", "fuzzy_sets.gauss2mf",
     "fuzzy_sets.gaussmf", "fuzzy_sets.gbellmf", "fuzzy_sets.pimf", "fuzzy_sets.sigmf", "fuzzy_sets.smf",
     "fuzzy_sets.trapmf", "fuzzy_sets.trimf", "fuzzy_sets.zmf", "identification.simulate_armax", "kalman.nees",
@@ -51,9 +51,6 @@ KNOWN_GAPS = {
     "state_space.check_poles", "state_space.fmt_complex", "unscented.compare_methods", "unscented.pendulum_f",
     "unscented.pendulum_g", "unscented.polar_to_cartesian", "unscented.unscented_kalman_filter",
     # take objects, callables, generators or names; or name a different argument than the signature's
-    "digital_filters.kaiser_bands",
-    "digital_filters.response", "digital_filters.round_coefficients", "fuzzy_control.fuzzy_pd_controller",
-    "fuzzy_control.fuzzy_pd_linearization", "fuzzy_control.simulate_loop", "fuzzy_control.ts_rmse",
     "fuzzy_inference.gensurf", "fuzzy_inference.parse_rule", "fuzzy_inference.rule_to_text",
     "fuzzy_inference.tokenize", "fuzzy_sets.check_snorm", "fuzzy_sets.check_tnorm",
     "graphs.format_components", "kalman.consistency_verdict", "lqr.care_residual", "lqr.dlqr_gain",
