@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .fuzzy_sets import MF_FUNCTIONS, SNORMS, TNORMS, check_mf_params
-from .validation import check_int
+from .validation import as_array, check_int
 
 class FISWarning(UserWarning):
     """MATLAB-style diagnostics of :meth:`MamdaniFIS.evalfis` (input out of range, no rule fired).
@@ -92,8 +92,8 @@ def defuzz(x, mf, method: str = "centroid"):
         Unknown method, mismatched sizes, NaN, negative grades, or an all-zero set
         (MATLAB errors too; :meth:`MamdaniFIS.evalfis` handles that case before calling).
     """
-    x = np.asarray(x, dtype=float)
-    mf = np.asarray(mf, dtype=float)
+    x = as_array("x", x)
+    mf = as_array("mf", mf)
     if method not in DEFUZZ_METHODS:
         raise ValueError(f"method: unknown defuzzification {method!r}; known: {', '.join(DEFUZZ_METHODS)}")
     if x.ndim != 1 or mf.shape[-1:] != x.shape:
@@ -201,10 +201,11 @@ class Token:
     pos: int       # 0-based character offset in the rule string
 
 
-def tokenize(text: str) -> list[Token]:
-    """Split a rule into tokens; an illegal character raises ``ValueError`` with its position."""
-    if not isinstance(text, str):
-        raise ValueError(f"rule: must be a string, got {type(text).__name__}")
+def tokenize(rule: str) -> list[Token]:
+    """Split a rule's text into tokens; an illegal character raises ``ValueError`` with its position."""
+    if not isinstance(rule, str):
+        raise ValueError(f"rule: must be a string, got {type(rule).__name__}")
+    text = rule
     tokens, pos = [], 0
     while True:
         m = _TOKEN.match(text, pos)
@@ -362,13 +363,23 @@ class _Parser:
         return (k, t, neg)
 
 
-def parse_rule(text: str, inputs: list[Variable], outputs: list[Variable]) -> Rule:
+def _check_variables(name: str, variables) -> list:
+    if isinstance(variables, (str, bytes)) or not all(isinstance(v, Variable) for v in variables):
+        raise ValueError(f"{name}: must be a list of Variable (helpers.fuzzy_inference.Variable), "
+                         f"got {type(variables).__name__}")
+    return variables
+
+
+def parse_rule(rule: str, inputs: list[Variable], outputs: list[Variable]) -> Rule:
     """Parse one rule in MATLAB's text form against the given variables (see :class:`_Parser`)."""
-    return _Parser(text, inputs, outputs).parse()
+    return _Parser(rule, _check_variables("inputs", inputs), _check_variables("outputs", outputs)).parse()
 
 
 def rule_to_text(rule: Rule, inputs: list[Variable], outputs: list[Variable]) -> str:
     """Canonical text of a parsed rule (round-trips through :func:`parse_rule`)."""
+    if not isinstance(rule, Rule):
+        raise ValueError(f"rule: must be a Rule (from parse_rule), got {type(rule).__name__}")
+    inputs, outputs = _check_variables("inputs", inputs), _check_variables("outputs", outputs)
 
     def node(n, top=False):
         if n[0] == "is":
@@ -631,6 +642,8 @@ def gensurf(fis: MamdaniFIS, n_grid=15, inputs=(0, 1), output: int = 0, ref=None
     X1, X2, Z : ndarray, shape (n2, n1)
         ``meshgrid`` of the two inputs and the output.
     """
+    if not (hasattr(fis, "inputs") and callable(getattr(fis, "evalfis", None))):
+        raise ValueError(f"fis: must be a fuzzy inference system (a MamdaniFIS), got {type(fis).__name__}")
     n1, n2 = (n_grid, n_grid) if np.isscalar(n_grid) else n_grid
     n1, n2 = check_int("n_grid", int(n1), low=2), check_int("n_grid", int(n2), low=2)
     i, j = inputs

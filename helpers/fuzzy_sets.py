@@ -31,7 +31,7 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import brentq
 
-from .validation import as_matrix, as_vector, check_scalar
+from .validation import as_array, as_matrix, as_vector, check_int, check_scalar
 
 # ----------------------------------------------------------------------------------------
 # 1. Membership functions (MATLAB conventions)
@@ -39,14 +39,11 @@ from .validation import as_matrix, as_vector, check_scalar
 
 
 def _x(x) -> np.ndarray:
-    arr = np.asarray(x, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise ValueError("x: must be finite (contains NaN or inf)")
-    return arr
+    return as_array("x", x, finite=True)
 
 
 def _params(name: str, params, size: int) -> np.ndarray:
-    p = np.asarray(params, dtype=float).reshape(-1)
+    p = as_array("params", params).reshape(-1)
     if p.size != size:
         raise ValueError(f"params: {name} needs {size} parameters, got {p.size}")
     if not np.all(np.isfinite(p)):
@@ -383,7 +380,7 @@ class FuzzySet:
 
 
 def _grades(name: str, a) -> np.ndarray:
-    arr = np.asarray(a, dtype=float)
+    arr = as_array(name, a)
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name}: must be finite (contains NaN or inf)")
     if np.any(arr < 0) or np.any(arr > 1):
@@ -463,7 +460,9 @@ def check_tnorm(T: Callable, n: int = 21) -> dict[str, float]:
     monotonicity (``T`` non-decreasing in ``b``).  Returns ``{axiom: violation}``; all zero
     for a t-norm (up to rounding).
     """
-    g = _grid(n)
+    if not callable(T):
+        raise ValueError(f"T: must be callable as T(a, b) on arrays of grades, got {type(T).__name__}")
+    g = _grid(check_int("n", n, low=2))
     A, B = np.meshgrid(g, g, indexing="ij")
     A3, B3, C3 = np.meshgrid(g, g, g, indexing="ij")
     TAB = T(A, B)
@@ -479,7 +478,9 @@ def check_tnorm(T: Callable, n: int = 21) -> dict[str, float]:
 
 def check_snorm(S: Callable, n: int = 21) -> dict[str, float]:
     """Largest violation of each s-norm axiom (``S(a, 0) = a``, ``S(a, 1) = 1``, ...)."""
-    g = _grid(n)
+    if not callable(S):
+        raise ValueError(f"S: must be callable as S(a, b) on arrays of grades, got {type(S).__name__}")
+    g = _grid(check_int("n", n, low=2))
     A, B = np.meshgrid(g, g, indexing="ij")
     A3, B3, C3 = np.meshgrid(g, g, g, indexing="ij")
     SAB = S(A, B)
@@ -535,7 +536,7 @@ def compose(P, Q, kind: str = "max-min") -> np.ndarray:
     ``"max-prod"``: ``R(x, z) = max_y P(x, y) Q(y, z)``.  A 1-D ``P`` is a fuzzy set on ``Y``
     (the compositional rule of inference) and gives a 1-D result.
     """
-    P = np.asarray(P, dtype=float)
+    P = as_array("P", P)
     vector = P.ndim == 1
     P = as_matrix("P", P[None, :] if vector else P)
     Q = as_matrix("Q", Q)

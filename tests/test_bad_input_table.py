@@ -42,17 +42,12 @@ KNOWN_GAPS = {
     "nonlinear_estimation.unscented_filter",
     # numpy's / Python's anonymous conversion error ("could not convert string to float"): convert with
     # helpers.validation.as_matrix / as_vector / check_scalar, which name the argument
-    "fuzzy_inference.defuzz",
-    "fuzzy_sets.complement", "fuzzy_sets.compose", "fuzzy_sets.dsigmf", "fuzzy_sets.gauss2mf",
-    "fuzzy_sets.gaussmf", "fuzzy_sets.gbellmf", "fuzzy_sets.pimf", "fuzzy_sets.sigmf", "fuzzy_sets.smf",
-    "fuzzy_sets.trapmf", "fuzzy_sets.trimf", "fuzzy_sets.zmf", "identification.simulate_armax", "kalman.nees",
+    "identification.simulate_armax", "kalman.nees",
     "kalman.nis", "lqr.clqr_gain", "lqr.lqr_cost", "lqr.tracking_cost", "numdiff.step_study",
     "optimization.gradients_at", "optimization.lagrange_cost", "qp.kkt_report", "signals.z_transform",
     "state_space.check_poles", "state_space.fmt_complex", "unscented.compare_methods", "unscented.pendulum_f",
     "unscented.pendulum_g", "unscented.polar_to_cartesian", "unscented.unscented_kalman_filter",
     # take objects, callables, generators or names; or name a different argument than the signature's
-    "fuzzy_inference.gensurf", "fuzzy_inference.parse_rule", "fuzzy_inference.rule_to_text",
-    "fuzzy_inference.tokenize", "fuzzy_sets.check_snorm", "fuzzy_sets.check_tnorm",
     "graphs.format_components", "kalman.consistency_verdict", "lqr.care_residual", "lqr.dlqr_gain",
     "lqr.riccati_rhs", "matrix_algebra.format_table", "matrix_algebra.relative_residual", "mpc.violation",
     "optimization.grid_2d", "optimization.kkt_active_set", "optimization.kkt_residuals",
@@ -73,6 +68,7 @@ KNOWN_GAPS = {
 HAND_CASES = {
     "adaptive_estimation.mode_probabilities": lambda f: f("mu", "abc"),   # name: the caller's label
     "classic.check_proper": lambda f: f("G", "abc"),
+    "fuzzy_inference.tokenize": lambda f: f(42),                         # any string is tokenized
 }
 
 
