@@ -28,6 +28,7 @@ Only numpy and scipy are imported (no plotting).
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -304,6 +305,9 @@ def is_connected(A) -> bool:
 
 def format_components(comps) -> str:
     """``"{0, 1, 2}, {3, 4}"`` (long components abbreviated)."""
+    if isinstance(comps, (str, bytes)) or not all(
+            not isinstance(c, (str, bytes)) and all(isinstance(i, numbers.Integral) for i in c) for c in comps):
+        raise ValueError(f"comps: must be a list of components (sequences of node indices), got {comps!r:.60}")
     def one(c):
         return "{" + (", ".join(map(str, c)) if len(c) <= 6 else
                       f"{c[0]}, {c[1]}, ..., {c[-1]} ({len(c)} nodes)") + "}"

@@ -33,7 +33,7 @@ import numpy as np
 import scipy.linalg
 import scipy.stats
 
-from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar, warn_if_indefinite
+from .validation import as_array, as_matrix, as_vector, check_definite, check_int, check_scalar, warn_if_indefinite
 
 #: Default largest admissible condition number of ``Phi^T W Phi`` (excitation condition).
 MAX_COND = 1e12
@@ -685,9 +685,9 @@ def simulate_armax(a, b, u, e=None, c=None) -> np.ndarray:
     u, e : array_like, shape (N,)
         Input and white noise (``e=None``: noise free).
     """
-    a = np.atleast_1d(np.asarray(a, dtype=float)).ravel()
-    b = np.atleast_1d(np.asarray(b, dtype=float)).ravel()
-    c = np.zeros(0) if c is None else np.atleast_1d(np.asarray(c, dtype=float)).ravel()
+    a = np.atleast_1d(as_array("a", a)).ravel()
+    b = np.atleast_1d(as_array("b", b)).ravel()
+    c = np.zeros(0) if c is None else np.atleast_1d(as_array("c", c)).ravel()
     for name, v in (("a", a), ("b", b), ("c", c)):
         if not np.all(np.isfinite(v)):
             raise ValueError(f"{name}: must be finite (contains NaN or inf)")

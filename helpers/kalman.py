@@ -43,7 +43,7 @@ import numpy as np
 import scipy.linalg
 import scipy.stats
 
-from .validation import (COVARIANCE_HINT, as_matrix, as_vector, check_covariance, check_int,
+from .validation import (COVARIANCE_HINT, as_array, as_matrix, as_vector, check_covariance, check_int,
                          check_scalar, cholesky, warn_if_indefinite)
 
 FORMS = ("joseph", "gain", "information")
@@ -708,16 +708,20 @@ def gain_monte_carlo(x_prior, P_prior, C, R, gains, n_draws: int, rng):
 
 def nees(errors, P) -> np.ndarray:
     """Normalized estimation error squared ``e_k^T P_k^-1 e_k`` for each step (chi2 with n dof)."""
-    errors = np.asarray(errors, dtype=float)
-    P = np.asarray(P, dtype=float)
-    if errors.ndim != 2 or P.shape != errors.shape + errors.shape[1:]:
-        raise ValueError(f"P: must have shape (N, n, n) matching errors {errors.shape}, got {P.shape}")
-    return np.einsum("ki,ki->k", errors, np.linalg.solve(P, errors[..., None])[..., 0])
+    return _normalized_squared(errors, P, "errors", "P")
+
+
+def _normalized_squared(e, P, e_name: str, P_name: str) -> np.ndarray:
+    e = as_array(e_name, e)
+    P = as_array(P_name, P)
+    if e.ndim != 2 or P.shape != e.shape + e.shape[1:]:
+        raise ValueError(f"{P_name}: must have shape (N, n, n) matching {e_name} {e.shape}, got {P.shape}")
+    return np.einsum("ki,ki->k", e, np.linalg.solve(P, e[..., None])[..., 0])
 
 
 def nis(innovations, S) -> np.ndarray:
     """Normalized innovation squared ``nu_k^T S_k^-1 nu_k`` (chi2 with m dof)."""
-    return nees(innovations, S)
+    return _normalized_squared(innovations, S, "innovations", "S")
 
 
 def chi2_band(dof: int, n_steps: int, level: float = 0.95):
@@ -767,7 +771,8 @@ def nees_band(A, C, Q, R, n_steps: int, *, G=None, level: float = 0.95):
 
 def consistency_verdict(value: float, band) -> str:
     """``"consistent"``, ``"overconfident"`` (statistic above the band) or ``"underconfident"``."""
-    lo, hi = band
+    value = check_scalar("value", value)
+    lo, hi = as_vector("band", band, size=2)
     if value > hi:
         return "overconfident"
     if value < lo:

@@ -52,7 +52,7 @@ from .sampled_data import zoh as c2d
 # the PBH tests live in the chapter-2 module; re-exported here for the LQR checks (one copy)
 from .state_space import is_detectable, is_stabilizable, pbh
 from .kalman import steady_state
-from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar, warn_if_indefinite
+from .validation import as_array, as_matrix, as_vector, check_definite, check_int, check_scalar, warn_if_indefinite
 
 #: The remedy a :class:`helpers.validation.DefinitenessWarning` of a Riccati recursion gives.
 RICCATI_REMEDY = ("rounding in the subtraction of the recursion (badly scaled states or weights); rescale the "
@@ -247,8 +247,9 @@ def simulate_feedback(A, B, K, x0, n_steps: int | None = None):
 
 def lqr_cost(x, u, Q, R, S_N=None) -> float:
     """``J = 1/2 x(N)^T S_N x(N) + 1/2 sum_k (x^T Q x + u^T R u)`` (5.24 with the LQR terms)."""
-    x = np.asarray(x, float)
-    u = np.asarray(u, float)
+    x, u = as_array("x", x), as_array("u", u)
+    Q, R = as_array("Q", Q), as_array("R", R)
+    S_N = None if S_N is None else as_array("S_N", S_N)
     N = u.shape[0]
     J = 0.5 * np.einsum("ki,ij,kj->", x[:N], Q, x[:N]) + 0.5 * np.einsum("ki,ij,kj->", u, R, u)
     if S_N is not None:
@@ -411,6 +412,7 @@ def _newton_dare(A, B, Q, R, K, tol, max_iter):
 
 def dlqr_gain(A, B, R, S) -> np.ndarray:
     """Static gain (5.28): ``K_inf = (B^T S B + R)^{-1} B^T S A``."""
+    A, B, R, S = as_array("A", A), as_array("B", B), as_array("R", R), as_array("S", S)
     SB = S @ B
     return scipy.linalg.solve(B.T @ SB + R, SB.T @ A, assume_a="pos")
 
@@ -468,6 +470,12 @@ def spectral_radius(M) -> float:
 
 def riccati_rhs(S, A, B, Q, R) -> np.ndarray:
     """``dS/dt`` from (5.30): ``-(A^T S + S A - S B R^{-1} B^T S + Q)``."""
+    S, A, B, Q, R = (as_array(name, v) for name, v in zip("SABQR", (S, A, B, Q, R)))
+    return _riccati_rhs(S, A, B, Q, R)
+
+
+def _riccati_rhs(S, A, B, Q, R) -> np.ndarray:
+    """:func:`riccati_rhs` without the argument checks (the ODE right-hand side of :func:`riccati_finite`)."""
     SB = S @ B
     return -(A.T @ S + S @ A - SB @ np.linalg.solve(R, SB.T) + Q)
 
@@ -493,7 +501,7 @@ def riccati_ode(A, B, Q, R, S_T, T: float, num: int = 201, *, rtol: float = 1e-1
 
     def f(_t, s):
         S = s.reshape(n, n)
-        return riccati_rhs(0.5 * (S + S.T), A, B, Q, R).ravel()
+        return _riccati_rhs(0.5 * (S + S.T), A, B, Q, R).ravel()
 
     sol = scipy.integrate.solve_ivp(f, (T, 0.0), S_T.ravel(), method="DOP853", t_eval=t[::-1],
                                     rtol=rtol, atol=atol)
@@ -511,7 +519,7 @@ def riccati_ode(A, B, Q, R, S_T, T: float, num: int = 201, *, rtol: float = 1e-1
 
 def clqr_gain(B, R, S) -> np.ndarray:
     """(5.31): ``K = R^{-1} B^T S`` for one ``S`` or a stack of them (then returns a stack)."""
-    S = np.asarray(S, float)
+    B, R, S = as_array("B", B), as_array("R", R), as_array("S", S)
     if S.ndim == 2:
         return np.linalg.solve(R, B.T @ S)
     return np.linalg.solve(R, np.einsum("ji,kjl->kil", B, S))
@@ -519,6 +527,7 @@ def clqr_gain(B, R, S) -> np.ndarray:
 
 def care_residual(S, A, B, Q, R) -> float:
     """Relative residual of (5.32): ``||A^T S + S A - S B R^{-1} B^T S + Q|| / max(1, ||S||)``."""
+    S = as_array("S", S)
     return float(np.linalg.norm(-riccati_rhs(S, A, B, Q, R)) / max(1.0, np.linalg.norm(S)))
 
 
@@ -795,7 +804,9 @@ def simulate_tracking(A, B, K, Kv, v, x0):
 
 def tracking_cost(x, u, C, Qy, R, P, r) -> float:
     """The cost minimised by :func:`tracking_finite`."""
-    r = np.asarray(r, float).reshape(len(x), -1)
+    x, u, C, Qy, R, P = (as_array(name, v) for name, v in
+                         (("x", x), ("u", u), ("C", C), ("Qy", Qy), ("R", R), ("P", P)))
+    r = as_array("r", r).reshape(len(x), -1)
     e = x @ C.T - r
     N = len(u)
     return float(0.5 * np.einsum("ki,ij,kj->", e[:N], Qy, e[:N]) + 0.5 * np.einsum("ki,ij,kj->", u, R, u)

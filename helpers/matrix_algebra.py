@@ -354,6 +354,9 @@ def relative_residual(lhs, rhs) -> float:
     """
     lhs = np.asarray(lhs)
     rhs = np.asarray(rhs)
+    for name, side in (("lhs", lhs), ("rhs", rhs)):
+        if side.dtype.kind not in "biufc":
+            raise ValueError(f"{name}: must be numeric (real or complex), got dtype {side.dtype}")
     if lhs.shape != rhs.shape:
         raise ValueError(f"lhs: shape {lhs.shape} differs from rhs shape {rhs.shape}")
     if not (np.all(np.isfinite(lhs)) and np.all(np.isfinite(rhs))):
@@ -744,6 +747,10 @@ def format_table(results, *, residuals: bool = True) -> str:
     machine; use that form in ``# NBVAL_CHECK_OUTPUT`` cells, since rounding-level
     residuals depend on the BLAS and the processor.
     """
+    results = [] if isinstance(results, (str, bytes)) else list(results)
+    if not results or not all(isinstance(r, IdentityResult) for r in results):
+        raise ValueError(f"results: must be a non-empty list of IdentityResult (from the check functions), "
+                         f"got {results!r:.60}")
     lines = []
     width = max(len(r.statement) for r in results)
     head = f"{'sec':4} {'identity':{width}}  {'eq.':11}"

@@ -42,14 +42,11 @@ KNOWN_GAPS = {
     "nonlinear_estimation.unscented_filter",
     # numpy's / Python's anonymous conversion error ("could not convert string to float"): convert with
     # helpers.validation.as_matrix / as_vector / check_scalar, which name the argument
-    "identification.simulate_armax", "kalman.nees",
-    "kalman.nis", "lqr.clqr_gain", "lqr.lqr_cost", "lqr.tracking_cost", "numdiff.step_study",
+    "numdiff.step_study",
     "optimization.gradients_at", "optimization.lagrange_cost", "qp.kkt_report", "signals.z_transform",
     "state_space.check_poles", "state_space.fmt_complex", "unscented.compare_methods", "unscented.pendulum_f",
     "unscented.pendulum_g", "unscented.polar_to_cartesian", "unscented.unscented_kalman_filter",
     # take objects, callables, generators or names; or name a different argument than the signature's
-    "graphs.format_components", "kalman.consistency_verdict", "lqr.care_residual", "lqr.dlqr_gain",
-    "lqr.riccati_rhs", "matrix_algebra.format_table", "matrix_algebra.relative_residual", "mpc.violation",
     "optimization.grid_2d", "optimization.kkt_active_set", "optimization.kkt_residuals",
     "optimization.solve_eq_qp", "optimization.trial_and_error", "sampled_data.ackermann",
     "sampled_data.check_poly", "sampled_data.closed_loop_poles", "sampled_data.closed_loop_ss",
