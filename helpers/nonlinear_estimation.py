@@ -72,7 +72,7 @@ import scipy.optimize
 from . import kalman as km
 from . import numdiff
 from . import unscented as ut
-from .validation import (COVARIANCE_HINT, as_matrix, as_vector, check_covariance, check_int, check_scalar,
+from .validation import (COVARIANCE_HINT, as_array, as_matrix, as_vector, check_covariance, check_int, check_scalar,
                          cholesky)
 
 RESAMPLING_METHODS = ("multinomial", "stratified", "systematic", "residual")
@@ -85,7 +85,7 @@ MEASUREMENTS = ("range-bearing", "bearing-only")
 
 def wrap_angle(a):
     """Angles mapped to ``[-pi, pi]`` (``a - 2 pi round(a / 2 pi)``; ``+-pi`` both possible)."""
-    a = np.asarray(a, dtype=float)
+    a = as_array("a", a)
     return a - (2 * np.pi) * np.round(a / (2 * np.pi))     # 6x faster than the modulo form here
 
 
@@ -200,7 +200,7 @@ def jacobian_errors(model: StateSpaceModel, x, k: int = 1) -> tuple[float, float
     The reference is :func:`helpers.numdiff.jacobian` (step ``eps**(1/3)``, truncation
     ``O(h^2)``), so agreement to about 1e-8 relative shows the analytic Jacobian is right.
     """
-    x = as_vector("x", x, size=model.n)
+    x = as_vector("x", x, size=_check_model(model).n)
     F = _jacobian("F", model.F(x, k), (model.n, model.n))
     H = _jacobian("H", model.H(x), (model.m, model.n))
     Fn = numdiff.jacobian(lambda z: model.f(z[:, None], k)[:, 0], x)
@@ -339,8 +339,9 @@ def measurement_positions(model: StateSpaceModel, ys, measurement: str, sensors=
 
     For plotting only.  Bearing pairs that are (nearly) parallel have no intersection and give NaN.
     """
-    ys = np.asarray(ys, dtype=float)
-    S = np.asarray(sensors, dtype=float)
+    _check_model(model)
+    ys = as_array("ys", ys)
+    S = as_array("sensors", sensors)
     if measurement == "range-bearing":
         return np.column_stack([S[0, 0] + ys[:, 0] * np.cos(ys[:, 1]), S[0, 1] + ys[:, 0] * np.sin(ys[:, 1])])
     c1, s1, c2, s2 = np.cos(ys[:, 0]), np.sin(ys[:, 0]), np.cos(ys[:, 1]), np.sin(ys[:, 1])
@@ -492,6 +493,12 @@ class GaussianFilterResult:
     F: np.ndarray | None = None  #: (N, n, n) Jacobians ``df/dx`` at ``x_{k-1}`` (EKF only)
 
 
+def _check_model(model) -> StateSpaceModel:
+    if not isinstance(model, StateSpaceModel):
+        raise ValueError(f"model: must be a StateSpaceModel (helpers.nonlinear_estimation), got {type(model).__name__}")
+    return model
+
+
 def _measurements(ys, m):
     ys = np.asarray(ys, dtype=float)
     if ys.ndim == 1 and m == 1:
@@ -509,7 +516,7 @@ def extended_kalman_filter(model: StateSpaceModel, ys, *, iterations: int = 1, t
     returned one) is reported with the first step where it appeared.  ``x0, P0`` override
     the model's prior.
     """
-    n, m = model.n, model.m
+    n, m = _check_model(model).n, model.m
     ys = _measurements(ys, m)
     iterations = check_int("iterations", iterations, low=1)
     tol = check_scalar("tol", tol, low=0.0)
@@ -568,7 +575,7 @@ def unscented_filter(model: StateSpaceModel, ys, *, alpha: float = 1.0, beta: fl
     (``alpha = 1e-3`` gives a large negative ``w0c`` that can make ``P_yy`` indefinite,
     see :func:`helpers.unscented.ukf_step_additive`).
     """
-    n, m = model.n, model.m
+    n, m = _check_model(model).n, model.m
     ys = _measurements(ys, m)
     x = model.x0 if x0 is None else as_vector("x0", x0, size=n)
     P = model.P0 if P0 is None else check_covariance("P0", P0, n, strict=False)
@@ -649,7 +656,7 @@ def grid_filter(model: StateSpaceModel, ys, grid, *, dense: bool = False) -> Gri
     ----------
     grid : array_like, shape (G,), equally spaced, increasing
     """
-    if model.n != 1:
+    if _check_model(model).n != 1:
         raise ValueError(f"model: the grid filter needs a scalar state, got n = {model.n}")
     grid = as_vector("grid", grid)
     if grid.size < 3:
@@ -701,7 +708,7 @@ def grid_filter(model: StateSpaceModel, ys, grid, *, dense: bool = False) -> Gri
 
 
 def _normalized_weights(name, w):
-    w = np.asarray(w, dtype=float)
+    w = as_array(name, w)
     if w.ndim != 1 or w.size == 0:
         raise ValueError(f"{name}: must be a non-empty 1-D array of weights, got shape {w.shape}")
     if not np.all(np.isfinite(w)):
@@ -903,7 +910,7 @@ def particle_filter(model: StateSpaceModel, ys, n_particles: int, rng, *, resamp
     threshold : float in (0, 1]
     store : keep every step's weighted particles (memory ``N n n_particles``)
     """
-    n, m = model.n, model.m
+    n, m = _check_model(model).n, model.m
     ys = _measurements(ys, m)
     Np = check_int("n_particles", n_particles, low=1)
     if resampling not in RESAMPLING_METHODS + ("none",):
@@ -1069,19 +1076,19 @@ def rts_smoother(x, P, x_prior, P_prior, A) -> SmootherResult:
     A : (n, n), or (N-1, n, n) with ``A[k]`` the transition (or the EKF Jacobian) from
         step ``k`` to ``k+1`` (for an EKF result ``r``: ``r.F[1:]``: the extended RTS smoother)
     """
-    x = np.asarray(x, dtype=float)
+    x = as_array("x", x)
     if x.ndim != 2:
         raise ValueError(f"x: must have shape (N, n), got {x.shape}")
     N, n = x.shape
-    P = np.asarray(P, dtype=float)
-    x_prior = np.asarray(x_prior, dtype=float)
-    P_prior = np.asarray(P_prior, dtype=float)
+    P = as_array("P", P)
+    x_prior = as_array("x_prior", x_prior)
+    P_prior = as_array("P_prior", P_prior)
     for name, arr, shape in (("P", P, (N, n, n)), ("x_prior", x_prior, (N, n)), ("P_prior", P_prior, (N, n, n))):
         if arr.shape != shape:
             raise ValueError(f"{name}: must have shape {shape}, got {arr.shape}")
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"{name}: must be finite (contains NaN or inf)")
-    A = np.asarray(A, dtype=float)
+    A = as_array("A", A)
     if A.shape == (n, n):
         A = np.broadcast_to(A, (max(N - 1, 0), n, n))
     elif A.shape != (N - 1, n, n):
@@ -1164,8 +1171,8 @@ def innovation_log_likelihood(innovations, S) -> float:
     (Sarkka 2013, Sec. 12.3.1, the energy function is its negative; Ljung 1999, Sec. 7.4;
     Schweppe 1965).
     """
-    nu = np.asarray(innovations, dtype=float)
-    S = np.asarray(S, dtype=float)
+    nu = as_array("innovations", innovations)
+    S = as_array("S", S)
     if nu.ndim != 2 or S.shape != nu.shape + nu.shape[1:]:
         raise ValueError(f"S: must have shape (N, m, m) matching innovations {nu.shape}, got {S.shape}")
     sign, logdet = np.linalg.slogdet(S)
@@ -1350,7 +1357,7 @@ def ml_noise_variance(Y, Sigma0, *, bounds=(1e-6, 1e6)) -> np.ndarray:
     Y : array_like, shape (M, N), M data sets ``y - mu`` (mean removed)
     Sigma0 : array_like, shape (N, N), symmetric positive semidefinite
     """
-    Y = np.atleast_2d(np.asarray(Y, dtype=float))
+    Y = np.atleast_2d(as_array("Y", Y))
     Sigma0 = check_covariance("Sigma0", Sigma0, Y.shape[1], strict=False)
     if not np.all(np.isfinite(Y)):
         raise ValueError("Y: must be finite (contains NaN or inf)")

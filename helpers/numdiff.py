@@ -13,7 +13,7 @@ from typing import Callable
 
 import numpy as np
 
-from .validation import as_vector, check_scalar
+from .validation import as_array, as_vector, check_scalar
 
 #: Default step for first derivatives: eps**(1/3) is the optimum for central differences.
 H_FIRST = float(np.finfo(float).eps ** (1 / 3))
@@ -108,7 +108,9 @@ def step_study(estimate: Callable[[float], np.ndarray], exact, steps) -> np.ndar
         the curve is V-shaped: truncation error ``~h^2`` on the right, rounding error
         ``~eps/h`` on the left, minimum near :data:`H_FIRST`.
     """
-    exact = np.asarray(exact, dtype=float)
+    if not callable(estimate):
+        raise ValueError(f"estimate: must be callable as estimate(h), got {type(estimate).__name__}")
+    exact = as_array("exact", exact)
     steps = as_vector("steps", steps)
     if np.any(steps <= 0):
         raise ValueError("steps: must all be > 0")

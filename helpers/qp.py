@@ -40,7 +40,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .validation import as_matrix, as_vector, check_definite, check_int
+from .validation import as_array, as_matrix, as_vector, check_definite, check_int
 
 #: DAQP's exit flags (``include/constants.h`` of DAQP) and our status strings.
 DAQP_STATUS = {1: "optimal", 2: "optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
@@ -250,18 +250,19 @@ def kkt_report(H, f, A, upper, lower, z, lam, *, n_simple: int | None = None) ->
     """
     from .optimization import QP, kkt_residuals
 
-    H = np.asarray(H, float)
+    H = as_matrix("H", H, square=True)
     n = H.shape[0]
     n_simple = n if n_simple is None else n_simple
-    A = np.zeros((0, n)) if A is None else np.asarray(A, float)
+    A = np.zeros((0, n)) if A is None else as_array("A", A)
     G = np.vstack([np.eye(n)[:n_simple], A])
-    upper, lower, lam = (np.asarray(v, float) for v in (upper, lower, lam))
+    upper, lower, lam = (as_array(name, v) for name, v in (("upper", upper), ("lower", lower), ("lam", lam)))
+    f, z = as_array("f", f), as_array("z", z)
     fin_u, fin_l = np.isfinite(upper), np.isfinite(lower)
     Gi = np.vstack([G[fin_u], -G[fin_l]])
     gi = np.concatenate([upper[fin_u], -lower[fin_l]])
     beta = np.concatenate([np.maximum(lam, 0.0)[fin_u], np.maximum(-lam, 0.0)[fin_l]])
     stray = np.concatenate([np.maximum(lam, 0.0)[~fin_u], np.maximum(-lam, 0.0)[~fin_l]])
-    qp = QP(H, np.asarray(f, float), np.zeros((0, n)), np.zeros(0), Gi, gi)
+    qp = QP(H, f, np.zeros((0, n)), np.zeros(0), Gi, gi)
     out = kkt_residuals(qp, z, np.zeros(0), beta)
     out["dual"] = max(out["dual"], float(np.max(stray, initial=0.0)))
     out["n_active"] = int(np.count_nonzero(lam))

@@ -58,7 +58,7 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
-from .validation import as_matrix, as_vector, check_definite, check_int, check_scalar
+from .validation import as_complex, as_matrix, as_vector, check_definite, check_int, check_scalar
 
 #: Relative tolerance of the rank decisions of the PBH test (as in :mod:`helpers.lqr`).
 PBH_TOL = 1e-9
@@ -552,7 +552,12 @@ def is_detectable(A, C, *, discrete: bool, tol: float = PBH_TOL) -> bool:
 def fmt_complex(lam) -> str:
     """An eigenvalue as short text: ``-1``, ``-2+3j`` (4 significant digits; parts below 1e-12
     in magnitude print as 0, so rounding noise never shows as ``-3e-17``)."""
-    lam = complex(lam)
+    if isinstance(lam, (str, bytes)) or np.ndim(lam) != 0:
+        raise ValueError(f"lam: must be one (real or complex) number, got {lam!r:.60}")
+    try:
+        lam = complex(lam)
+    except (TypeError, ValueError):
+        raise ValueError(f"lam: must be one (real or complex) number, got {lam!r:.60}") from None
     lam = complex(0.0 if abs(lam.real) < 1e-12 else lam.real, 0.0 if abs(lam.imag) < 1e-12 else lam.imag)
     if abs(lam.imag) <= 1e-12 * max(1.0, abs(lam)):
         return f"{lam.real:.4g}"
@@ -847,7 +852,7 @@ def min_energy_input(A, B, x0, xf, T: float, t) -> tuple[np.ndarray, float]:
 
 def check_poles(poles, n: int, *, name: str = "poles") -> np.ndarray:
     """``n`` finite desired poles, complex ones in conjugate pairs (so that ``K`` is real)."""
-    p = np.atleast_1d(np.asarray(poles, dtype=complex))
+    p = np.atleast_1d(as_complex(name, poles))
     if p.ndim != 1:
         raise ValueError(f"{name}: must be a 1-D list of poles, got shape {p.shape}")
     if p.size != n:

@@ -34,17 +34,10 @@ KNOWN_GAPS = {
     # merged after the table was written (chapter 9, the gain-scheduling valve of issue 23, the fast
     # UKF step of issue 21): the same two kinds of gap, listed so that the figure stays honest
     "unscented.ukf_step_additive",
-    "nonlinear_estimation.effective_sample_size", "nonlinear_estimation.innovation_log_likelihood",
-    "nonlinear_estimation.measurement_positions", "nonlinear_estimation.ml_noise_variance",
-    "nonlinear_estimation.rts_smoother", "nonlinear_estimation.wrap_angle",
-    "nonlinear_estimation.extended_kalman_filter", "nonlinear_estimation.grid_filter",
-    "nonlinear_estimation.jacobian_errors", "nonlinear_estimation.particle_filter",
-    "nonlinear_estimation.unscented_filter",
     # numpy's / Python's anonymous conversion error ("could not convert string to float"): convert with
     # helpers.validation.as_matrix / as_vector / check_scalar, which name the argument
-    "numdiff.step_study",
-    "optimization.gradients_at", "optimization.lagrange_cost", "qp.kkt_report", "signals.z_transform",
-    "state_space.check_poles", "state_space.fmt_complex", "unscented.compare_methods", "unscented.pendulum_f",
+    "optimization.gradients_at", "optimization.lagrange_cost", "signals.z_transform",
+    "unscented.compare_methods", "unscented.pendulum_f",
     "unscented.pendulum_g", "unscented.polar_to_cartesian", "unscented.unscented_kalman_filter",
     # take objects, callables, generators or names; or name a different argument than the signature's
     "optimization.grid_2d", "optimization.kkt_active_set", "optimization.kkt_residuals",
