@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .validation import as_matrix, as_vector, check_definite
+from .validation import as_array, as_matrix, as_vector, check_definite, check_int, check_scalar
 
 VERDICTS = ("minimum", "maximum", "saddle", "singular")
 
@@ -181,7 +181,8 @@ def lagrange_data(Q, R, B, c):
 
 def lagrange_cost(x, u, Q, R) -> float:
     """``L(x, u) = 1/2 x^T Q x + 1/2 u^T R u`` of (5.12)."""
-    x, u = np.asarray(x, float), np.asarray(u, float)
+    x, u = as_array("x", x), as_array("u", u)
+    Q, R = as_array("Q", Q), as_array("R", R)
     return float(0.5 * x @ Q @ x + 0.5 * u @ R @ u)
 
 
@@ -236,6 +237,12 @@ def lagrange_kkt_system(Q, R, B, c):
     return z[:n], z[n:n + m], z[n + m:]
 
 
+def _check_qp(qp) -> "QP":
+    if not isinstance(qp, QP):
+        raise ValueError(f"qp: must be a QP (helpers.optimization.QP), got {type(qp).__name__}")
+    return qp
+
+
 def gradients_at(x, u, Q, R, B):
     """Gradient of ``L`` and of each constraint row of ``f = x + B u + c`` w.r.t. ``w = [x; u]``.
 
@@ -245,7 +252,8 @@ def gradients_at(x, u, Q, R, B):
     f_w : ndarray, shape (n, n + m)
         ``[I  B]`` -- the Jacobian of the constraint, rows are the constraint gradients.
     """
-    x, u = np.asarray(x, float), np.asarray(u, float)
+    x, u = as_array("x", x), as_array("u", u)
+    Q, R, B = as_array("Q", Q), as_array("R", R), as_array("B", B)
     L_w = np.concatenate([Q @ x, R @ u])
     f_w = np.hstack([np.eye(len(x)), B])
     return L_w, f_w
@@ -314,6 +322,7 @@ def solve_eq_qp(qp: QP, active=()):
     -------
     u, alpha, beta_active : ndarray, or ``None`` if the constraint rows are linearly dependent.
     """
+    _check_qp(qp)
     active = tuple(active)
     A = np.vstack([qp.F, qp.G[list(active)]]) if active else qp.F
     b = np.concatenate([qp.f, qp.g[list(active)]]) if active else qp.f
@@ -335,9 +344,9 @@ def kkt_residuals(qp: QP, u, alpha, beta) -> dict:
     * ``primal`` (5.21): ``max(0, max g_i(u))``
     * ``dual`` (5.22): ``max(0, -min beta_i)``
     """
-    u = as_vector("u", u, size=qp.H.shape[0])
-    alpha = np.asarray(alpha, float).reshape(-1)
-    beta = np.asarray(beta, float).reshape(-1)
+    u = as_vector("u", u, size=_check_qp(qp).H.shape[0])
+    alpha = as_array("alpha", alpha).reshape(-1)
+    beta = as_array("beta", beta).reshape(-1)
     grad = qp.H @ u + qp.h + qp.F.T @ alpha + qp.G.T @ beta
     gval = qp.G @ u - qp.g
     amax = lambda v: float(np.max(np.abs(v))) if v.size else 0.0  # noqa: E731
@@ -371,7 +380,7 @@ def kkt_active_set(qp: QP, *, tol: float = 1e-9) -> KKTPoint:
     ValueError
         If no subset gives a KKT point (the constraints are infeasible).
     """
-    q = qp.G.shape[0]
+    q = _check_qp(qp).G.shape[0]
     if q > 12:
         raise ValueError(f"G: active-set enumeration is for small examples (q <= 12), got q = {q}")
     candidates = []
@@ -409,7 +418,7 @@ def trial_and_error(qp: QP):
     point that is feasible but not optimal, or infeasible; :func:`kkt_active_set` is the
     correct generalisation.
     """
-    u, _, _ = solve_eq_qp(qp, ())
+    u, _, _ = solve_eq_qp(_check_qp(qp), ())
     if qp.G.shape[0] == 0 or np.all(qp.G @ u - qp.g <= 1e-12):
         return u, "unconstrained"
     sol = solve_eq_qp(qp, tuple(range(qp.G.shape[0])))
@@ -420,6 +429,9 @@ def trial_and_error(qp: QP):
 
 def grid_2d(center, half_width: float, num: int):
     """A ``num x num`` meshgrid of the square of half width ``half_width`` around ``center``."""
+    center = as_vector("center", center, size=2)
+    half_width = check_scalar("half_width", half_width, low=0.0)
+    num = check_int("num", num, low=1)
     t1 = np.linspace(center[0] - half_width, center[0] + half_width, num)
     t2 = np.linspace(center[1] - half_width, center[1] + half_width, num)
     U1, U2 = np.meshgrid(t1, t2)

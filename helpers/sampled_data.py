@@ -53,7 +53,7 @@ import scipy.linalg
 import scipy.optimize
 import scipy.signal
 
-from .validation import as_matrix, as_vector, check_int, check_scalar
+from .validation import as_complex, as_matrix, as_vector, check_int, check_scalar
 
 #: The methods of :func:`c2d_tf`.
 METHODS = ("zoh", "foh", "euler", "backward", "tustin", "prewarp", "matched")
@@ -83,16 +83,35 @@ def check_h(h, name: str = "h") -> float:
     return check_scalar(name, h, low=0.0, low_open=True)
 
 
-def check_plant(A, B, C=None):
-    """``A`` square and finite, ``B`` with as many rows, ``C`` (optional) with as many columns."""
-    A = as_matrix("A", _floats("A", A), square=True)
-    B = as_matrix("B", _floats("B", B))
+def check_plant(A, B, C=None, *, names=("A", "B", "C")):
+    """``A`` square and finite, ``B`` with as many rows, ``C`` (optional) with as many columns.
+
+    ``names``: the caller's argument names for the messages (``("Phi", "Gamma", "C")`` for a sampled plant).
+    """
+    nA, nB, nC = names
+    A = as_matrix(nA, _floats(nA, A), square=True)
+    B = as_matrix(nB, _floats(nB, B))
     if B.shape[0] != A.shape[0]:
-        raise ValueError(f"B: must have {A.shape[0]} rows to match A {A.shape}, got shape {B.shape}")
+        raise ValueError(f"{nB}: must have {A.shape[0]} rows to match {nA} {A.shape}, got shape {B.shape}")
     if C is None:
         return A, B
-    C = as_matrix("C", _floats("C", C), shape=(None, A.shape[0]))
+    C = as_matrix(nC, _floats(nC, C), shape=(None, A.shape[0]))
     return A, B, C
+
+
+_SAMPLED = ("Phi", "Gamma", "C")
+
+
+def _check_rst(rst) -> "RST":
+    if not isinstance(rst, RST):
+        raise ValueError(f"rst: must be an RST controller (helpers.sampled_data.RST), got {type(rst).__name__}")
+    return rst
+
+
+def _check_pid(pid) -> "PID":
+    if not isinstance(pid, PID):
+        raise ValueError(f"pid: must be a PID (helpers.sampled_data.PID), got {type(pid).__name__}")
+    return pid
 
 
 def check_poly(name: str, p) -> np.ndarray:
@@ -234,7 +253,7 @@ def zoh_delay(A, B, h: float, tau: float):
 
 def ss_to_tf(Phi, Gamma, C, D=None):
     """Transfer function ``C (zI - Phi)^{-1} Gamma + D`` of a SISO model, ``(num, den)``."""
-    Phi, Gamma, C = check_plant(Phi, Gamma, C)
+    Phi, Gamma, C = check_plant(Phi, Gamma, C, names=_SAMPLED)
     if Gamma.shape[1] != 1 or C.shape[0] != 1:
         raise ValueError(f"Gamma, C: a SISO model is needed, got {Gamma.shape[1]} inputs and {C.shape[0]} outputs")
     D = np.zeros((1, 1)) if D is None else as_matrix("D", _floats("D", D), shape=(1, 1))
@@ -272,6 +291,7 @@ def sampling_zero_limits(n: int) -> np.ndarray:
     excess ``n`` go as ``h -> 0`` ([AW] §2.8, the table of sampling zeros).  For ``n = 2`` the
     zero is at ``-1``; for ``n >= 3`` one of them is outside the unit circle, so a plant with a
     pole excess of 3 or more has a non-minimum-phase pulse transfer function when sampled fast."""
+    n = check_int("n", n, low=1)
     return np.sort(np.roots(euler_frobenius(n)).real) if n > 1 else np.zeros(0)
 
 
@@ -669,11 +689,11 @@ def ackermann(Phi, Gamma, poles) -> np.ndarray:
     repeated poles (``scipy.signal.place_poles`` refuses a multiplicity above ``rank Gamma``),
     e.g. deadbeat: all poles at 0, ``(Phi - Gamma L)^n = 0``.
     """
-    Phi, Gamma = check_plant(Phi, Gamma)
+    Phi, Gamma = check_plant(Phi, Gamma, names=_SAMPLED)
     n = Phi.shape[0]
     if Gamma.shape[1] != 1:
         raise ValueError(f"Gamma: Ackermann's formula is for one input, got {Gamma.shape[1]}")
-    poles = np.atleast_1d(np.asarray(poles, dtype=complex))
+    poles = np.atleast_1d(as_complex("poles", poles))
     if poles.size != n:
         raise ValueError(f"poles: must have {n} entries (one per state), got {poles.size}")
     Wc = np.hstack([np.linalg.matrix_power(Phi, k) @ Gamma for k in range(n)])
@@ -700,6 +720,7 @@ def _lfilter(num, den, x):
 
 def closed_loop_poles(b, a, rst: RST) -> np.ndarray:
     """Roots of the closed-loop characteristic polynomial ``a R + b S``."""
+    b, a, rst = _signal("b", b), _signal("a", a), _check_rst(rst)
     return np.roots(np.polyadd(np.polymul(a, rst.R), np.polymul(b, rst.S)))
 
 
@@ -872,8 +893,8 @@ def continuous_loop(num, den, R_c, S_c, T_c, t_end: float, dt: float, *, r: floa
 def closed_loop_ss(Phi, Gamma, C, rst: RST):
     """State-space form of the sampled loop (states ``[x; x_c]``), inputs ``[r, d, n]``, outputs
     ``[y, u]``: ``(A_cl, B_cl, C_cl, D_cl)``.  Its eigenvalues are the roots of ``a R + b S``."""
-    Phi, Gamma, C = check_plant(Phi, Gamma, C)
-    R = rst.R
+    Phi, Gamma, C = check_plant(Phi, Gamma, C, names=_SAMPLED)
+    R = _check_rst(rst).R
     num = np.vstack([_pad_to(rst.T, R.size), -_pad_to(rst.S, R.size)])
     if R.size == 1:
         Ac, Bc, Cc, Dc = np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), (num[:, 0] / R[0])[None, :]
@@ -935,7 +956,7 @@ class PID:
 
 def pid_polynomials(pid: PID):
     """The continuous PID as ``R_c(s) u = T_c(s) r - S_c(s) y`` (``R_c`` monic)."""
-    K, Ti, Td, N, bw = pid.K, pid.Ti, pid.Td, pid.N, pid.b
+    K, Ti, Td, N, bw = _check_pid(pid).K, pid.Ti, pid.Td, pid.N, pid.b
     filt = np.array([Td / N, 1.0]) if Td > 0 else np.ones(1)
     integ = np.array([1.0, 0.0]) if math.isfinite(Ti) else np.ones(1)
     R = np.polymul(integ, filt)
@@ -1035,7 +1056,8 @@ def pid_loop(Phi, Gamma, C, pid: PID, h: float, r, *, u_max: float = math.inf,
     then tracks so that ``v -> u`` and switching to automatic is bumpless ([AW] §9.5).  The
     saturation makes this loop inherently sequential: one lean Python loop over the samples.
     """
-    Phi, Gamma, C = check_plant(Phi, Gamma, C)
+    Phi, Gamma, C = check_plant(Phi, Gamma, C, names=_SAMPLED)
+    pid = _check_pid(pid)
     h = check_h(h)
     r = _signal("r", r)
     N = r.size

@@ -47,7 +47,7 @@ from typing import Callable
 import numpy as np
 import scipy.signal
 
-from .validation import as_vector, check_int, check_scalar
+from .validation import as_complex, as_vector, check_int, check_scalar
 
 #: The four windows of the chapter, by their ``scipy.signal.get_window`` names.
 WINDOWS = ("boxcar", "hann", "hamming", "blackman")
@@ -148,6 +148,12 @@ class Signal:
         if n_stop < n_start:
             raise ValueError(f"n_stop: must be >= n_start = {n_start}, got {n_stop}")
         return Signal(self.at(np.arange(n_start, n_stop + 1)), n_start)
+
+
+def _check_signal(sig) -> "Signal":
+    if not isinstance(sig, Signal):
+        raise ValueError(f"sig: must be a Signal (helpers.signals.Signal), got {type(sig).__name__}")
+    return sig
 
 
 def unit_sample(n) -> np.ndarray:
@@ -264,7 +270,7 @@ def even_odd(sig: Signal) -> tuple[Signal, Signal]:
     x_o`` there, ``x_e`` is even, ``x_o`` is odd (so ``x_o(0) = 0``), and the decomposition is
     unique.
     """
-    M = max(abs(sig.n0), abs(sig.n0 + sig.x.size - 1))
+    M = max(abs(_check_signal(sig).n0), abs(sig.n0 + sig.x.size - 1))
     n = np.arange(-M, M + 1)
     xn, xm = sig.at(n), sig.at(-n)
     return Signal((xn + xm) / 2, -M), Signal((xn - xm) / 2, -M)
@@ -276,6 +282,7 @@ def fold(sig: Signal, k: int = 0) -> Signal:
     ``y(k + m) = x(k - m)`` for every ``m``, so ``k = 0`` is the fold at the origin.
     """
     k = check_int("k", k)
+    _check_signal(sig)
     return Signal(sig.x[::-1].copy(), 2 * k - (sig.n0 + sig.x.size - 1))
 
 
@@ -385,6 +392,15 @@ def filter_in_blocks(b, a, x, block: int) -> np.ndarray:
 #: A system maps a record ``x(0..N-1)`` (zero before 0 and after N-1) to ``y(0..N-1)``.
 System = Callable[[np.ndarray], np.ndarray]
 
+
+def _check_system(T, rng) -> None:
+    if not callable(T):
+        raise ValueError(f"T: must be a system, a callable y = T(x) on a 1-D array, got {type(T).__name__}")
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(f"rng: must be a numpy.random.Generator (np.random.default_rng(seed)), "
+                         f"got {type(rng).__name__}")
+
+
 #: The properties tested by :func:`classify_system`, in display order.
 PROPERTIES = ("linear", "time-invariant", "causal", "BIBO stable", "memoryless")
 
@@ -434,6 +450,8 @@ def _probe(prop: str, trials: int, tol: float, trial) -> Verdict:
 def probe_linearity(T: System, rng: np.random.Generator, N: int = 64, trials: int = 5,
                     tol: float = 1e-9) -> Verdict:
     """Superposition ``T[a x1 + b x2] = a T[x1] + b T[x2]`` on random inputs and weights."""
+    _check_system(T, rng)
+
     def trial():
         x1, x2 = rng.standard_normal(N), rng.standard_normal(N)
         a, b = rng.uniform(-3, 3, 2)
@@ -447,6 +465,8 @@ def probe_time_invariance(T: System, rng: np.random.Generator, N: int = 64, tria
     """``T[x(n - k)] = (T x)(n - k)`` for random inputs and delays ``1 <= k <= N/4``, compared on
     ``n >= k``.  The inputs are zero in their last quarter, so that the delayed record loses no
     sample (a system that looks ahead, like ``x(n+1)``, then sees the same input values)."""
+    _check_system(T, rng)
+
     def trial():
         x = rng.standard_normal(N)
         x[N - N // 4:] = 0.0
@@ -460,6 +480,8 @@ def probe_time_invariance(T: System, rng: np.random.Generator, N: int = 64, tria
 def probe_causality(T: System, rng: np.random.Generator, N: int = 64, trials: int = 5,
                     tol: float = 1e-9) -> Verdict:
     """Two inputs equal up to ``n0`` must give outputs equal up to ``n0``, for random ``n0``."""
+    _check_system(T, rng)
+
     def trial():
         x1 = rng.standard_normal(N)
         n0 = int(rng.integers(N // 4, 3 * N // 4))
@@ -473,6 +495,8 @@ def probe_causality(T: System, rng: np.random.Generator, N: int = 64, trials: in
 def probe_memory(T: System, rng: np.random.Generator, N: int = 64, trials: int = 5,
                  tol: float = 1e-9) -> Verdict:
     """Memoryless: ``y(n0)`` must not change when every input sample except ``x(n0)`` changes."""
+    _check_system(T, rng)
+
     def trial():
         x1 = rng.standard_normal(N)
         n0 = int(rng.integers(1, N - 1))
@@ -495,6 +519,7 @@ def probe_bibo(T: System, rng: np.random.Generator, N: int = 4096, growth: float
     but grows too slowly to be seen).  For an LTI system use :func:`is_stable` (poles) or
     :func:`h_abs_sum` (``sum |h(n)| < inf``), the exact tests.
     """
+    _check_system(T, rng)
     n = np.arange(N)
     with np.errstate(over="ignore", invalid="ignore"):
         h = np.nan_to_num(np.asarray(T(unit_sample(n)), dtype=float), posinf=1.0, neginf=-1.0)
@@ -520,6 +545,7 @@ def probe_bibo(T: System, rng: np.random.Generator, N: int = 4096, growth: float
 
 def classify_system(T: System, rng: np.random.Generator, N: int = 64, trials: int = 5) -> dict[str, Verdict]:
     """All five numeric tests of :data:`PROPERTIES` on the system ``T`` (3.5.2)."""
+    _check_system(T, rng)
     N = check_int("N", N, low=8)
     trials = check_int("trials", trials, low=1)
     return {
@@ -733,7 +759,8 @@ def inverse_z(b, a, n, roc: ROC | str = "causal") -> np.ndarray:
 
 def z_transform(sig: Signal, z) -> np.ndarray:
     """``X(z) = sum_n x(n) z^-n`` of a finite record, at the points ``z`` (teaching sum)."""
-    z = np.atleast_1d(np.asarray(z, dtype=complex))
+    _check_signal(sig)
+    z = np.atleast_1d(as_complex("z", z))
     if not np.all(np.isfinite(z)) or np.any(z == 0):
         raise ValueError("z: must be finite and nonzero")
     return (z[:, None] ** (-sig.n[None, :].astype(float))) @ sig.x
@@ -756,7 +783,7 @@ def dtft(sig: Signal, w) -> np.ndarray:
 def dtft_by_fft(sig: Signal, M: int) -> tuple[np.ndarray, np.ndarray]:
     """DTFT samples at ``w_k = 2 pi k / M``, ``k = 0..M-1``, by one zero-padded FFT (``M >=
     len(x)``); the phase factor ``e^{-j w n0}`` accounts for the record's start index."""
-    M = check_int("M", M, low=sig.x.size)
+    M = check_int("M", M, low=_check_signal(sig).x.size)
     w = 2 * np.pi * np.arange(M) / M
     return w, np.fft.fft(sig.x, M) * np.exp(-1j * w * sig.n0)
 

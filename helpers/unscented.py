@@ -38,8 +38,8 @@ import scipy.linalg
 from scipy.linalg import lapack as _lapack
 
 from . import numdiff
-from .validation import (as_matrix, as_vector, check_covariance, check_definite, check_int, check_scalar, cholesky,
-                         first_indefinite)
+from .validation import (as_array, as_matrix, as_vector, check_covariance, check_definite, check_int, check_scalar,
+                         cholesky, first_indefinite)
 
 UT_HINT = ('pass a valid covariance, or for a singular one add a small jitter (e.g. 1e-12 * I), '
            'and keep L + lambda > 0')
@@ -132,8 +132,14 @@ def _points(x, D):
     return X
 
 
+def _check_callable(name: str, f) -> None:
+    if not callable(f):
+        raise ValueError(f"{name}: must be callable, got {type(f).__name__}")
+
+
 def columnwise(f: Callable) -> Callable:
     """Turn ``f(x) -> y`` on one point into the vectorized ``F(X) -> Y`` on column points."""
+    _check_callable("f", f)
 
     def F(*arrays):
         cols = [np.atleast_1d(np.asarray(f(*(a[:, i] for a in arrays)), dtype=float))
@@ -356,13 +362,13 @@ def unscented_transform(f, mu, P, alpha: float = 1e-3, beta: float = 2.0, kappa:
 
 def polar_to_cartesian(X):
     """``[r, theta] -> [r cos theta, r sin theta]`` for column points (r in m, theta in rad)."""
-    X = np.asarray(X, dtype=float)
+    X = as_array("X", X)
     return np.vstack([X[0] * np.cos(X[1]), X[0] * np.sin(X[1])])
 
 
 def polar_to_cartesian_jacobian(x):
     """Jacobian of :func:`polar_to_cartesian` at one point."""
-    r, th = x
+    r, th = as_vector("x", x, size=2)
     return np.array([[np.cos(th), -r * np.sin(th)], [np.sin(th), r * np.cos(th)]])
 
 
@@ -396,8 +402,9 @@ def compare_methods(f, mu, P, exact_mean, exact_cov, *, rng, n_mc=1000, N_gh=10,
     Errors are the 2-norm of the mean difference and the relative Frobenius error of the
     covariance.  ``ut_params`` lists (alpha, beta, kappa) settings of the UT.
     """
-    exact_mean = np.atleast_1d(np.asarray(exact_mean, dtype=float))
-    exact_cov = np.atleast_2d(np.asarray(exact_cov, dtype=float))
+    _check_callable("f", f)
+    exact_mean = np.atleast_1d(as_array("exact_mean", exact_mean))
+    exact_cov = np.atleast_2d(as_array("exact_cov", exact_cov))
     results = [linearized_transform(f, mu, P, jacobian),
                monte_carlo_transform(f, mu, P, n_mc, rng),
                gauss_hermite_transform(f, mu, P, N_gh)]
@@ -414,6 +421,11 @@ def compare_methods(f, mu, P, exact_mean, exact_cov, *, rng, n_mc=1000, N_gh=10,
 
 def format_comparison(rows, *, digits: int = 2) -> str:
     """Plain-text table of :func:`compare_methods` rows (errors with ``digits`` significant digits)."""
+    rows = rows if isinstance(rows, (str, bytes)) else list(rows)
+    if isinstance(rows, (str, bytes)) or not all(isinstance(r, tuple) and len(r) == 4 and isinstance(r[0], str) for r in rows):
+        raise ValueError(f"rows: must be (method, mean error, cov error, evals) tuples from compare_methods, "
+                         f"got {rows!r:.60}")
+    digits = check_int("digits", digits, low=1)
     lines = [f"{'method':22} {'|mean err|':>10} {'rel cov err':>11} {'f evals':>8}"]
     for name, em, ec, ne in rows:
         lines.append(f"{name:22} {em:10.{digits - 1}e} {ec:11.{digits - 1}e} {ne:8d}")
@@ -461,16 +473,22 @@ def _additive_args(x, P, y, Q, R):
     :func:`_cov_constant`.  Anything else (a slightly asymmetric, singular or invalid ``P``, a
     ``y`` of another shape) goes through :func:`_ukf_args`; then the factor is ``None``.
     """
-    xa, Pa = np.asarray(x, dtype=float), np.asarray(P, dtype=float)
-    n = xa.shape[0] if xa.ndim == 1 else 0
+    try:
+        xa, Pa = np.asarray(x, dtype=float), np.asarray(P, dtype=float)
+    except (TypeError, ValueError):        # not numeric: _ukf_args below names the argument
+        xa = Pa = None
+    n = xa.shape[0] if xa is not None and xa.ndim == 1 else 0
     S = None
     if n and Pa.shape == (n, n) and np.isfinite(xa).all() and (Pa == Pa.T).all():
         S = _potrf(Pa)
     if S is not None:                      # x and P are valid; then Q, R, y in the order of _ukf_args
         Q = _cov_constant("Q", Q, strict=False)
         R = _cov_constant("R", R, strict=True)
-        ya = np.asarray(y, dtype=float)
-        if ya.shape == (R.shape[0],) and np.isfinite(ya).all():
+        try:
+            ya = np.asarray(y, dtype=float)
+        except (TypeError, ValueError):
+            ya = None
+        if ya is not None and ya.shape == (R.shape[0],) and np.isfinite(ya).all():
             return xa, Pa, ya, Q, R, S
     x, P, y, Q, R = _ukf_args(x, P, y, Q, R, m=np.asarray(R).shape[0] if np.ndim(R) == 2 else None)
     return x, P, y, Q, R, None
@@ -617,7 +635,7 @@ def unscented_kalman_filter(ys, x0, P0, f, g, Q, R, *, augmented: bool = True, a
         predicted measurement covariance or posterior covariance is not positive (semi)definite,
         with the remedy; never an indefinite covariance in ``Ps``.
     """
-    ys = np.asarray(ys, dtype=float)
+    ys = as_array("ys", ys)
     if ys.ndim == 1:
         ys = ys[:, None]
     ys = as_matrix("ys", ys)
@@ -651,19 +669,19 @@ def pendulum_f(X, W=None, dt=PENDULUM_DT):
     keeps the swing bounded; explicit Euler would pump energy in and make the pendulum
     spin over.  ``W`` is ``None`` for the additive-noise form.
     """
-    X = np.asarray(X, dtype=float)
+    X = as_array("X", X)
     th, om = X[0], X[1]
     om_next = om - dt * PENDULUM_G_OVER_L * np.sin(th)
     if W is not None:
-        om_next = om_next + dt * np.asarray(W, dtype=float)[0]
+        om_next = om_next + dt * as_array("W", W)[0]
     return np.vstack([th + dt * om_next, om_next])
 
 
 def pendulum_g(X, V=None):
     """Measured: ``sin`` of the angle (the horizontal bob position for l = 1 m) plus noise."""
-    X = np.asarray(X, dtype=float)
+    X = as_array("X", X)
     y = np.sin(X[0])[None, :]
-    return y if V is None else y + np.asarray(V, dtype=float)[:1]
+    return y if V is None else y + as_array("V", V)[:1]
 
 
 def simulate_pendulum(x0, n_steps: int, q: float, r: float, rng):

@@ -6,12 +6,14 @@ what a new user typing into the wrong cell produces. It must raise ``ValueError`
 with the name of one of its arguments (``"A: must be numeric ..."``). The test prints
 ``N of M public functions have bad-input cases``.
 
-:data:`KNOWN_GAPS` lists the functions that do not yet: 55 that pass the input to numpy unchecked
-(numpy's anonymous "could not convert string to float"), and 58 that take objects, callables,
-generators or names (where a string is not the natural bad input: they need a hand-written case
-here) or whose message names an argument the signature does not have. The list is a ratchet: a new public function must pass, and a listed function
-that starts to pass must be removed from the list, so the figure only goes up. Issue 20's target
-is M of M (an empty list).
+:data:`HAND_CASES` holds a hand-written case for the functions where a string is not the natural bad
+input (an object, a callable, a label such as ``name``) or is valid input (a rule's text); a function
+passes when its string case or its hand-written case does, and every hand-written case must pass.
+
+:data:`KNOWN_GAPS` was a ratchet: it started at 113 functions (432 of 545: 55 that passed the input to
+numpy unchecked, 58 that took objects, callables or names, or whose message named an argument the
+signature does not have) and is empty now: 545 of 545. A new public function must pass, so the figure
+stays M of M (issue 20).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import pkgutil
 import re
 import warnings
 
+import numpy as np
 import pytest
 
 import helpers
@@ -29,27 +32,9 @@ import helpers
 #: Modules that hold no algorithm: UI, registries, documentation and the checks themselves.
 NOT_ALGORITHMS = {"widgets", "plotting", "manifest", "seedmap", "exercises", "validation", "chapters"}
 
-#: ``module.function`` without a passing case yet (see the module docstring). Do not add to it.
-KNOWN_GAPS = {
-    # merged after the table was written (chapter 9, the gain-scheduling valve of issue 23, the fast
-    # UKF step of issue 21): the same two kinds of gap, listed so that the figure stays honest
-    "unscented.ukf_step_additive",
-    # numpy's / Python's anonymous conversion error ("could not convert string to float"): convert with
-    # helpers.validation.as_matrix / as_vector / check_scalar, which name the argument
-    "optimization.gradients_at", "optimization.lagrange_cost", "signals.z_transform",
-    "unscented.compare_methods", "unscented.pendulum_f",
-    "unscented.pendulum_g", "unscented.polar_to_cartesian", "unscented.unscented_kalman_filter",
-    # take objects, callables, generators or names; or name a different argument than the signature's
-    "optimization.grid_2d", "optimization.kkt_active_set", "optimization.kkt_residuals",
-    "optimization.solve_eq_qp", "optimization.trial_and_error", "sampled_data.ackermann",
-    "sampled_data.check_poly", "sampled_data.closed_loop_poles", "sampled_data.closed_loop_ss",
-    "sampled_data.noise_gain", "sampled_data.pid_loop", "sampled_data.pid_polynomials",
-    "sampled_data.sampling_zero_limits", "sampled_data.ss_to_tf", "signals.classify_system",
-    "signals.dtft_by_fft", "signals.even_odd", "signals.fold", "signals.probe_bibo",
-    "signals.probe_causality", "signals.probe_linearity", "signals.probe_memory",
-    "signals.probe_time_invariance", "unscented.columnwise", "unscented.format_comparison",
-    "unscented.polar_to_cartesian_jacobian",
-}
+#: ``module.function`` without a passing case yet (see the module docstring). Do not add to it: issue 20
+#: emptied it (M of M); a new public function must pass, by the string case or a :data:`HAND_CASES` entry.
+KNOWN_GAPS: set[str] = set()
 
 
 #: Hand-written bad-input cases (``module.function`` -> a call of ``f`` with a bad argument), for the
@@ -59,6 +44,19 @@ HAND_CASES = {
     "adaptive_estimation.mode_probabilities": lambda f: f("mu", "abc"),   # name: the caller's label
     "classic.check_proper": lambda f: f("G", "abc"),
     "fuzzy_inference.tokenize": lambda f: f(42),                         # any string is tokenized
+    "sampled_data.check_poly": lambda f: f("p", "abc"),
+    # the natural mistakes with objects and callables (the string case passes for these too)
+    "signals.classify_system": lambda f: f(lambda x: x, 0),              # a seed instead of a Generator
+    "signals.fold": lambda f: f(np.arange(4.0)),                         # an array instead of a Signal
+    "fuzzy_control.simulate_loop": lambda f: f(1.5),                     # a gain instead of a controller
+    "fuzzy_sets.check_tnorm": lambda f: f(np.minimum(0.2, 0.3)),         # a value instead of the t-norm
+    "numdiff.step_study": lambda f: f(1.0, 0.0, [1e-3]),                 # a number instead of estimate(h)
+    "unscented.columnwise": lambda f: f(None),
+    "mpc.violation": lambda f: f({"x": np.zeros((2, 1))}, F=[[1.0]], f=[1.0]),
+    "graphs.format_components": lambda f: f([[0, 1], [2.5]]),            # a non-integer node
+    "state_space.fmt_complex": lambda f: f([1.0, 2.0]),                  # two numbers, not one
+    "matrix_algebra.format_table": lambda f: f([]),
+    "kalman.consistency_verdict": lambda f: f(1.0, (0.5,)),              # a band needs (lo, hi)
 }
 
 
