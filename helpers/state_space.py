@@ -552,7 +552,7 @@ def is_detectable(A, C, *, discrete: bool, tol: float = PBH_TOL) -> bool:
 def fmt_complex(lam) -> str:
     """An eigenvalue as short text: ``-1``, ``-2+3j`` (4 significant digits; parts below 1e-12
     in magnitude print as 0, so rounding noise never shows as ``-3e-17``)."""
-    if isinstance(lam, (str, bytes)) or np.ndim(lam) != 0:
+    if isinstance(lam, (str, bytes)) or np.size(lam) != 1:
         raise ValueError(f"lam: must be one (real or complex) number, got {lam!r:.60}")
     try:
         lam = complex(lam)
