@@ -6,12 +6,14 @@ what a new user typing into the wrong cell produces. It must raise ``ValueError`
 with the name of one of its arguments (``"A: must be numeric ..."``). The test prints
 ``N of M public functions have bad-input cases``.
 
-:data:`KNOWN_GAPS` lists the functions that do not yet: 55 that pass the input to numpy unchecked
-(numpy's anonymous "could not convert string to float"), and 58 that take objects, callables,
-generators or names (where a string is not the natural bad input: they need a hand-written case
-here) or whose message names an argument the signature does not have. The list is a ratchet: a new public function must pass, and a listed function
-that starts to pass must be removed from the list, so the figure only goes up. Issue 20's target
-is M of M (an empty list).
+:data:`HAND_CASES` holds a hand-written case for the functions where a string is not the natural bad
+input (an object, a callable, a label such as ``name``) or is valid input (a rule's text); a function
+passes when its string case or its hand-written case does, and every hand-written case must pass.
+
+:data:`KNOWN_GAPS` was a ratchet: it started at 113 functions (432 of 545: 55 that passed the input to
+numpy unchecked, 58 that took objects, callables or names, or whose message named an argument the
+signature does not have) and is empty now: 545 of 545. A new public function must pass, so the figure
+stays M of M (issue 20).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import pkgutil
 import re
 import warnings
 
+import numpy as np
 import pytest
 
 import helpers
@@ -29,49 +32,31 @@ import helpers
 #: Modules that hold no algorithm: UI, registries, documentation and the checks themselves.
 NOT_ALGORITHMS = {"widgets", "plotting", "manifest", "seedmap", "exercises", "validation", "chapters"}
 
-#: ``module.function`` without a passing case yet (see the module docstring). Do not add to it.
-KNOWN_GAPS = {
-    # merged after the table was written (chapter 9, the gain-scheduling valve of issue 23, the fast
-    # UKF step of issue 21): the same two kinds of gap, listed so that the figure stays honest
-    "adaptive.valve", "adaptive.valve_gain", "unscented.ukf_step_additive",
-    "nonlinear_estimation.effective_sample_size", "nonlinear_estimation.innovation_log_likelihood",
-    "nonlinear_estimation.measurement_positions", "nonlinear_estimation.ml_noise_variance",
-    "nonlinear_estimation.rts_smoother", "nonlinear_estimation.wrap_angle",
-    "nonlinear_estimation.extended_kalman_filter", "nonlinear_estimation.grid_filter",
-    "nonlinear_estimation.jacobian_errors", "nonlinear_estimation.particle_filter",
-    "nonlinear_estimation.unscented_filter",
-    # numpy's / Python's anonymous conversion error ("could not convert string to float"): convert with
-    # helpers.validation.as_matrix / as_vector / check_scalar, which name the argument
-    "adaptive.square_wave", "adaptive_estimation.mode_probabilities", "classic.expm_small",
-    "classic.poly_str", "classic.ss_evaluate", "classic.zpk", "consensus.disagreement",
-    "consensus.leader_circle", "consensus.leader_ramp", "consensus.leader_static",
-    "consensus.leader_tracking", "consensus.lti_trajectory", "consensus.min_pairwise_distance",
-    "digital_filters.measure", "fuzzy_control.target_function", "fuzzy_inference.defuzz",
-    "fuzzy_sets.complement", "fuzzy_sets.compose", "fuzzy_sets.dsigmf", "fuzzy_sets.gauss2mf",
-    "fuzzy_sets.gaussmf", "fuzzy_sets.gbellmf", "fuzzy_sets.pimf", "fuzzy_sets.sigmf", "fuzzy_sets.smf",
-    "fuzzy_sets.trapmf", "fuzzy_sets.trimf", "fuzzy_sets.zmf", "identification.simulate_armax", "kalman.nees",
-    "kalman.nis", "lqr.clqr_gain", "lqr.lqr_cost", "lqr.tracking_cost", "numdiff.step_study",
-    "optimization.gradients_at", "optimization.lagrange_cost", "qp.kkt_report", "signals.z_transform",
-    "state_space.check_poles", "state_space.fmt_complex", "unscented.compare_methods", "unscented.pendulum_f",
-    "unscented.pendulum_g", "unscented.polar_to_cartesian", "unscented.unscented_kalman_filter",
-    # take objects, callables, generators or names; or name a different argument than the signature's
-    "adaptive.pole_placement", "adaptive_estimation.nis_fading_band", "classic.check_proper",
-    "classic.interconnect", "consensus.taylor_steps", "digital_filters.kaiser_bands",
-    "digital_filters.response", "digital_filters.round_coefficients", "fuzzy_control.fuzzy_pd_controller",
-    "fuzzy_control.fuzzy_pd_linearization", "fuzzy_control.simulate_loop", "fuzzy_control.ts_rmse",
-    "fuzzy_inference.gensurf", "fuzzy_inference.parse_rule", "fuzzy_inference.rule_to_text",
-    "fuzzy_inference.tokenize", "fuzzy_sets.check_snorm", "fuzzy_sets.check_tnorm",
-    "graphs.format_components", "kalman.consistency_verdict", "lqr.care_residual", "lqr.dlqr_gain",
-    "lqr.riccati_rhs", "matrix_algebra.format_table", "matrix_algebra.relative_residual", "mpc.violation",
-    "optimization.grid_2d", "optimization.kkt_active_set", "optimization.kkt_residuals",
-    "optimization.solve_eq_qp", "optimization.trial_and_error", "pid.ultimate_gain", "sampled_data.ackermann",
-    "sampled_data.check_poly", "sampled_data.closed_loop_poles", "sampled_data.closed_loop_ss",
-    "sampled_data.noise_gain", "sampled_data.pid_loop", "sampled_data.pid_polynomials",
-    "sampled_data.sampling_zero_limits", "sampled_data.ss_to_tf", "signals.classify_system",
-    "signals.dtft_by_fft", "signals.even_odd", "signals.fold", "signals.probe_bibo",
-    "signals.probe_causality", "signals.probe_linearity", "signals.probe_memory",
-    "signals.probe_time_invariance", "unscented.columnwise", "unscented.format_comparison",
-    "unscented.polar_to_cartesian_jacobian",
+#: ``module.function`` without a passing case yet (see the module docstring). Do not add to it: issue 20
+#: emptied it (M of M); a new public function must pass, by the string case or a :data:`HAND_CASES` entry.
+KNOWN_GAPS: set[str] = set()
+
+
+#: Hand-written bad-input cases (``module.function`` -> a call of ``f`` with a bad argument), for the
+#: functions where a string is not the natural bad input (objects, callables, generators, names) or
+#: is valid input (a rule text). Checked by the same rule: ``ValueError`` naming an argument of ``f``.
+HAND_CASES = {
+    "adaptive_estimation.mode_probabilities": lambda f: f("mu", "abc"),   # name: the caller's label
+    "classic.check_proper": lambda f: f("G", "abc"),
+    "fuzzy_inference.tokenize": lambda f: f(42),                         # any string is tokenized
+    "sampled_data.check_poly": lambda f: f("p", "abc"),
+    # the natural mistakes with objects and callables (the string case passes for these too)
+    "signals.classify_system": lambda f: f(lambda x: x, 0),              # a seed instead of a Generator
+    "signals.fold": lambda f: f(np.arange(4.0)),                         # an array instead of a Signal
+    "fuzzy_control.simulate_loop": lambda f: f(1.5),                     # a gain instead of a controller
+    "fuzzy_sets.check_tnorm": lambda f: f(np.minimum(0.2, 0.3)),         # a value instead of the t-norm
+    "numdiff.step_study": lambda f: f(1.0, 0.0, [1e-3]),                 # a number instead of estimate(h)
+    "unscented.columnwise": lambda f: f(None),
+    "mpc.violation": lambda f: f({"x": np.zeros((2, 1))}, F=[[1.0]], f=[1.0]),
+    "graphs.format_components": lambda f: f([[0, 1], [2.5]]),            # a non-integer node
+    "state_space.fmt_complex": lambda f: f([1.0, 2.0]),                  # two numbers, not one
+    "matrix_algebra.format_table": lambda f: f([]),
+    "kalman.consistency_verdict": lambda f: f(1.0, (0.5,)),              # a band needs (lo, hi)
 }
 
 
@@ -93,16 +78,14 @@ def required(f):
             if p.default is inspect.Parameter.empty and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)]
 
 
-def bad_input_case(f) -> tuple[bool, str]:
-    """Call ``f`` with ``"abc"`` for every required argument: (passes, what happened)."""
-    params = required(f)
+def raises_named(f, call) -> tuple[bool, str]:
+    """Run ``call()``: (passes, what happened). It passes when it raises ``ValueError`` whose message
+    starts with the name of an argument of ``f`` (or several, comma-separated)."""
     names = list(inspect.signature(f).parameters)
-    args = ["abc" for p in params if p.kind is not p.KEYWORD_ONLY]
-    kwargs = {p.name: "abc" for p in params if p.kind is p.KEYWORD_ONLY}
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            f(*args, **kwargs)
+            call()
     except ValueError as exc:
         head = re.split(r"[:(\[]", str(exc), maxsplit=1)[0]
         named = [w.strip() for w in head.split(",")]
@@ -113,11 +96,27 @@ def bad_input_case(f) -> tuple[bool, str]:
     return False, "no error"
 
 
+def bad_input_case(f) -> tuple[bool, str]:
+    """Call ``f`` with ``"abc"`` for every required argument: (passes, what happened)."""
+    params = required(f)
+    args = ["abc" for p in params if p.kind is not p.KEYWORD_ONLY]
+    kwargs = {p.name: "abc" for p in params if p.kind is p.KEYWORD_ONLY}
+    return raises_named(f, lambda: f(*args, **kwargs))
+
+
 FUNCTIONS = [(q, f) for q, f in public_functions() if required(f)]
 
 
+def function_case(q, f) -> tuple[bool, str]:
+    """The generic string case, or else the hand-written one of :data:`HAND_CASES`."""
+    ok, what = bad_input_case(f)
+    if not ok and q in HAND_CASES:
+        ok, what = raises_named(f, lambda: HAND_CASES[q](f))
+    return ok, what
+
+
 def test_bad_input_table(capsys):
-    results = {q: bad_input_case(f) for q, f in FUNCTIONS}
+    results = {q: function_case(q, f) for q, f in FUNCTIONS}
     passing = sorted(q for q, (ok, _) in results.items() if ok)
     with capsys.disabled():
         print(f"\n{len(passing)} of {len(results)} public functions have bad-input cases "
@@ -126,3 +125,13 @@ def test_bad_input_table(capsys):
     assert not new_gaps, f"public functions without a bad-input case naming the argument: {new_gaps}"
     fixed = sorted(q for q in KNOWN_GAPS if results.get(q, (True,))[0])
     assert not fixed, f"remove these from KNOWN_GAPS (they pass now, or no longer exist): {fixed}"
+
+
+def test_hand_cases_pass():
+    """Every hand-written case names a public function and raises ``ValueError`` naming an argument."""
+    functions = dict(FUNCTIONS)
+    unknown = sorted(set(HAND_CASES) - set(functions))
+    assert not unknown, f"HAND_CASES for functions that do not exist (or take no required argument): {unknown}"
+    failing = {q: what for q in HAND_CASES
+               for ok, what in [raises_named(functions[q], lambda q=q: HAND_CASES[q](functions[q]))] if not ok}
+    assert not failing, f"hand-written bad-input cases that do not raise ValueError naming an argument: {failing}"
