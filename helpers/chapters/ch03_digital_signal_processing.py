@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
+from . import side_by_side  # noqa: F401  (the notebook prints its checks with ch.side_by_side)
 from .. import digital_filters as dfl
 from .. import signals as sg
 from ..exercises import Exercise, Feedback, correct, scalar_feedback, spec_feedback, wrong

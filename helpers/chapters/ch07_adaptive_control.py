@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import side_by_side  # noqa: F401  (the notebook prints its checks with ch.side_by_side)
 from ..exercises import Exercise, as_answer_array, matrix_feedback, scalar_feedback, spec_feedback
 from ..adaptive import MRASResult, STRResult, mras_mit, pole_placement, valve, valve_gain, valve_loop
 from ..identification import (RLSResult, arx_regression, check_gamma, check_lambda, extended_ls, fir_regression, lms,

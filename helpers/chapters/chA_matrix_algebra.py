@@ -9,6 +9,7 @@ import numpy as np
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
+from . import side_by_side  # noqa: F401  (the notebook prints its checks with ch.side_by_side)
 from .. import numdiff
 from ..exercises import Exercise, as_answer_array, matrix_feedback, scalar_feedback, wrong
 from ..matrix_algebra import (N_MAX, SECTIONS, IdentityResult, definiteness, form_on_unit_circle, kron, random_matrix,
@@ -31,7 +32,7 @@ def definiteness_figure(matrices: dict):
     """
     if not matrices:
         raise ValueError("matrices: must contain at least one 2 x 2 matrix")
-    fig, axes = new_figure(1, len(matrices), figsize=(4.2 * len(matrices), 3.6), squeeze=False)
+    fig, axes = new_figure(1, len(matrices), figsize=(5.0 * len(matrices), 4.2), squeeze=False)
     for ax, (label, Q) in zip(axes[0], matrices.items()):
         t, values = form_on_unit_circle(Q)
         Qs, _ = sym_antisym(Q)
@@ -44,9 +45,11 @@ def definiteness_figure(matrices: dict):
         ax.axhline(0.0, color="gray", lw=0.8)
         ax.set_xlabel("direction angle of x (degrees)")
         ax.set_ylabel(r"$x^T Q x$")
-        ax.set_title(f"{label}: {definiteness(Q)}", fontsize=10)
+        ax.set_title(f"{label}:\n{definiteness(Q)}", fontsize=11)
         ax.set_xticks([0, 90, 180, 270, 360])
-        ax.legend(fontsize=8, loc="best")
+    # one legend for all panels, below them: inside a panel it would cover the curve
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=10, frameon=False)
     return fig
 
 
@@ -69,8 +72,10 @@ def identity_figure(results, *, title: str = ""):
     results = list(results)
     if not results:
         raise ValueError("results: must contain at least one IdentityResult")
-    height = max(0.24 * len(results) + 1.5, 3.3)   # inches (room for the legend); margins in inches too
-    fig, ax = fixed_figure(figsize=(10.0, height), left=0.43, right=0.98, bottom=0.55 / height,
+    # 11 inches at 100 dpi = the 1100-pixel display width: shown at full size, so 10 pt stays 10 pt;
+    # 0.3 inch per row for 10-pt statements; margins in inches (the legend in one row below the axis label)
+    height = max(0.3 * len(results) + 1.7, 3.4)
+    fig, ax = fixed_figure(figsize=(11.0, height), left=0.5, right=0.98, bottom=0.95 / height,
                            top=1 - 0.4 / height)
     y = np.arange(len(results))[::-1]
     res = np.array([r.residual for r in results])
@@ -82,9 +87,9 @@ def identity_figure(results, *, title: str = ""):
     ax.barh(y, shown - lo, left=lo, color=colors, height=0.7)
     for yi, r in zip(y, res):
         if r == 0.0:
-            ax.text(lo + 0.15, yi, "exact", va="center", fontsize=7, color="dimgray")
+            ax.text(lo + 0.15, yi, "exact", va="center", fontsize=10, color="dimgray")
         elif not np.isfinite(r):
-            ax.text(lo + 0.15, yi, "not evaluable (singular)", va="center", fontsize=7, color="white")
+            ax.text(lo + 0.15, yi, "not evaluable (singular)", va="center", fontsize=10, color="white")
     ax.scatter(np.log10([r.tol for r in results]), y, marker="|", s=140, color="black", zorder=3)
     ax.axvline(np.log10(np.finfo(float).eps), color="gray", ls=":", lw=1)
     # the statements are plain texts beside the ticks, not tick labels: the axis would measure
@@ -93,7 +98,7 @@ def identity_figure(results, *, title: str = ""):
     ax.tick_params(axis="y", labelleft=False)
     for yi, r in zip(y, results):
         ax.text(-0.016, yi, f"{r.section}  {r.statement}", transform=ax.get_yaxis_transform(), ha="right",
-                va="center", fontsize=8)
+                va="center", fontsize=10)
     ax.set_ylim(-0.7, len(results) - 0.3)
     ax.set_xlim(lo, 0)
     ax.set_xlabel("log10(relative residual)")
@@ -101,7 +106,9 @@ def identity_figure(results, *, title: str = ""):
     handles += [Patch(color="red", label="fails"),
                 Line2D([], [], color="black", marker="|", ls="", markersize=12, label="tolerance"),
                 Line2D([], [], color="gray", ls=":", label="machine epsilon")]
-    ax.legend(handles=handles, loc="lower right", fontsize=8, framealpha=0.95)
+    # below the axis, not over the bars and tolerance marks
+    fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.02 / height), ncols=len(handles),
+               fontsize=10, frameon=False, handlelength=1.5, columnspacing=1.2)
     ax.grid(axis="x", alpha=0.3)
     if title:
         ax.set_title(title)
@@ -199,7 +206,7 @@ def inverse_derivative_step_study(seed: int = 3, n: int = 4, num: int = 45) -> S
 
 def step_study_figure(study: StepStudy):
     """Relative error against the step h for the right and the wrong formula, with the rounding slope."""
-    fig, ax = new_figure(figsize=(7.5, 4.0))
+    fig, ax = new_figure(figsize=(8.0, 4.5))
     ax.loglog(study.steps, study.right, "o-", ms=3, label=r"vs. $-A^{-1}\dot A A^{-1}$ (seed, correct)")
     ax.loglog(study.steps, study.wrong, "s-", ms=3, label=r"vs. $-A^{-2}\dot A$ (wrong)")
     ax.loglog(study.steps, 0.5 * np.finfo(float).eps / study.steps, "k:", lw=1, label=r"$\propto \varepsilon/h$ (rounding)")
@@ -207,7 +214,7 @@ def step_study_figure(study: StepStudy):
     ax.set_xlabel("finite-difference step h")
     ax.set_ylabel("relative error")
     ax.set_title(r"Checking $\frac{d}{dt}A^{-1}$ by central differences")
-    ax.legend(fontsize=9)
+    ax.legend(fontsize=10, loc="lower left")      # below the curves, which start at 1e-4 on the left
     return fig
 
 
@@ -278,7 +285,8 @@ EXERCISES = (
         solution=_stacking_solution, expects="a 4 x 6 matrix",
         worked="ex_A, ex_B, ex_C = ch.EXERCISE_MATRICES\n"
                "solution = ma.kron(ex_C.T, ex_A)                 # s(ABC) = (C^T (x) A) s(B)\n"
-               "print(np.allclose(ma.vec(ex_A @ ex_B @ ex_C), solution @ ma.vec(ex_B)))",
+               "print(ch.side_by_side([(\"s(ABC) vs (C^T (x) A) s(B)\", ma.vec(ex_A @ ex_B @ ex_C), solution @ ma.vec(ex_B), "
+               "1e-10)], digits=4))",
         wrong=((kron(_EX_M[0], _EX_M[2].T), "other Kronecker convention"),
                (vec(kron(_EX_M[2].T, _EX_M[0])), "ERRATA A-1"),
                (kron(_EX_M[2], _EX_M[0]), "not transposed"))),
@@ -311,7 +319,7 @@ EXERCISES = (
                "Ainv_ = np.linalg.inv(A0_)\n"
                "solution = -Ainv_ @ A1_ @ Ainv_\n"
                "fd = numdiff.time_derivative(lambda t: np.linalg.inv(A0_ + t * A1_), 0.0)\n"
-               "print('finite differences agree to 1e-6:', bool(np.allclose(fd, solution, atol=1e-6)))",
+               "print(ch.side_by_side([(\"d/dt A^-1 by finite differences vs -A^-1 A1 A^-1\", fd, solution, 1e-6)], digits=4))",
         wrong=((-np.linalg.inv(_EX_A0) @ np.linalg.inv(_EX_A0) @ _EX_A1, "do not commute"),
                (np.linalg.inv(_EX_A0) @ _EX_A1 @ np.linalg.inv(_EX_A0), "sign"),
                ([[1.0, 2.0]], "shape"))),
