@@ -16,6 +16,7 @@ from functools import lru_cache
 import numpy as np
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 
+from . import side_by_side  # noqa: F401  (the notebook prints its checks with ch.side_by_side)
 from .. import sampled_data as sd
 from ..exercises import Exercise, as_answer_array, matrix_feedback, scalar_feedback, spec_feedback, wrong
 from ..plotting import fast_axes, fixed_figure, new_figure
@@ -1142,7 +1143,8 @@ EXERCISES = (
         worked="Phi_, Gamma_ = sd.zoh([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], 0.5)\n"
                "solution = sd.ackermann(Phi_, Gamma_, [0.0, 0.0])\n"
                "M_ = Phi_ - Gamma_ @ solution\n"
-               "print('L =', np.round(solution, 6).tolist(), ' (Phi - Gamma L)^2 = 0:', bool(np.allclose(M_ @ M_, 0)))",
+               "print('L =', np.round(solution, 6).tolist(), ' largest |entry of (Phi - Gamma L)^2|:',\n"
+               "      '< 1e-08' if np.abs(M_ @ M_).max() < 1e-8 else f'{np.abs(M_ @ M_).max():.2g}')",
         wrong=(([[4.0, 2.0]], "continuous double integrator"), ([[-4.0, -3.0]], "sign"),
                ([[1.0, 1.5]], "h = 1 s"), ([[4.0, 3.0, 0.0]], "shape"))),
     Exercise(
