@@ -737,14 +737,16 @@ def fir_comparison(fs: float = 1000.0):
 
 def fir_table(designs: dict) -> str:
     lines = [f"{'design (41 taps)':22s} {'pass 0-125 Hz: max dev':>24s} {'stop 175-500 Hz: atten.':>24s} "
-             f"{'stop-band energy':>17s} {'linear phase':>13s}"]
+             f"{'stop-band energy':>17s} {'max |h(n) - h(40-n)| / max |h|':>32s}"]
     fs = next(iter(designs.values())).fs
     f_s = np.linspace(175, fs / 2, 4000)
     for name, d in designs.items():
         m = dfl.measure(d, [(0, 125)], [(175, fs / 2)])
         energy = np.mean(np.abs(dfl.response(d, f=f_s).H) ** 2)
+        asym = float(np.max(np.abs(d.b - d.b[::-1])) / np.max(np.abs(d.b)))   # symmetric taps: linear phase
+        shown = "< 1e-10 (linear phase)" if dfl.is_linear_phase(d.b) and asym <= 1e-10 else f"{asym:.2g}"
         lines.append(f"{name:22s} {m.passband_deviation:24.4f} {m.stopband_attenuation_db:21.1f} dB "
-                     f"{energy:17.3e} {str(dfl.is_linear_phase(d.b)):>13s}")
+                     f"{energy:17.3e} {shown:>32s}")
     return "\n".join(lines)
 
 
