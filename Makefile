@@ -15,8 +15,11 @@ TEST_KEY := $(shell cat environment.txt pyproject.toml tests/reference-requireme
 RUN_STAMP  := $(VENV)/.stamp-runtime-$(RUN_KEY)
 TEST_STAMP := $(VENV)/.stamp-test-$(TEST_KEY)
 PYTEST_ARGS ?=
-# A cell that hangs fails after 5 minutes instead of holding CI.
-NBVAL := --nbval-lax --nbval-current-env --nbval-sanitize-with tests/nbval_sanitize.cfg --nbval-cell-timeout=300
+# A cell that hangs fails after 5 minutes instead of holding CI. tests/nbval_outputs.py compares the
+# text outputs of every cell with the committed ones (determinism; NBVAL_CHECK_OUTPUT cells exactly,
+# the others up to one unit in the last printed digit, or exactly with NB_OUTPUTS=exact).
+NBVAL := --nbval-lax --nbval-current-env --nbval-sanitize-with tests/nbval_sanitize.cfg --nbval-cell-timeout=300 \
+         -p tests.nbval_outputs
 SEEDMAP_JSON := $(VENV)/seedmap-results.json
 LAB_PORT ?= 8888
 # Classroom mode (make demo): Voila flags, the same as DEMO_ARGS in tests/ui/ui_servers.py.
@@ -30,7 +33,7 @@ ROOT_FLAG := $(if $(filter 0,$(shell id -u)),--allow-root,)
 export MPLBACKEND := Agg
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
-.PHONY: lab test unit ui demo nbtest notebooks seedmap bench venv clean help
+.PHONY: lab test unit ui demo nbtest determinism notebooks seedmap bench venv clean help
 
 help:
 	@echo "make lab        start JupyterLab on notebooks/, opened on the index 00_index.ipynb (creates .venv on first use)"
@@ -38,6 +41,7 @@ help:
 	@echo "make ui         only the browser tests: every notebook and widget in JupyterLab + the Voila demo"
 	@echo "make demo NB=A_matrix_algebra   serve one notebook as a code-hidden dashboard (Voila)"
 	@echo "make notebooks  re-execute every notebook in place (deterministic, normalized)"
+	@echo "make determinism  re-execute every notebook and require exactly its committed text outputs"
 	@echo "make seedmap    which seed equations are checked by a passing test"
 	@echo "make bench      benchmarks side by side with the references -> tests/benchmarks/RESULTS.md (QUICK=1: smoke run)"
 	@echo "make clean      remove .venv and caches"
@@ -118,6 +122,12 @@ demo:
 
 nbtest: $(RUN_STAMP)
 	$(VPY) -m pytest $(NBVAL) $(PYTEST_ARGS) notebooks
+
+# Determinism (issue 20): re-executed, every notebook prints exactly its committed text outputs
+# (run it on the machine that executed them with `make notebooks`; another machine's BLAS may move a
+# last digit, which `make test` allows).
+determinism: $(RUN_STAMP)
+	NB_OUTPUTS=exact $(VPY) -m pytest -p no:cacheprovider $(NBVAL) $(PYTEST_ARGS) notebooks
 
 notebooks: $(RUN_STAMP)
 	$(VPY) tests/nbtools.py execute notebooks/*.ipynb

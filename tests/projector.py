@@ -82,6 +82,17 @@ def legends_over_data(fig, margin: float = 2.0) -> list[str]:
     return hits
 
 
+def projector_problems(figs: dict, limit: int | None = None) -> dict:
+    """``{name: (text too small, legends over data)}`` for the figures of ``figs`` that fail either
+    check (``limit`` keeps the first entries of each small-text list); empty when all are readable."""
+    problems = {}
+    for name, fig in figs.items():
+        small, over = text_too_small(fig), legends_over_data(fig)
+        if small or over:
+            problems[name] = (small[:limit] if limit else small, over)
+    return problems
+
+
 def one_move(control, value):
     """The value one user action away from ``value``: the next grid value of a slider (what the
     browser's ArrowRight gives; one step down at the top end), the next option of a menu, a

@@ -230,7 +230,7 @@ def test_exercises_solutions_and_known_wrong_answers():
 
 def test_figures_are_readable_on_a_projector():
     """Every figure of the notebook (as called there): text >= 10 pt at display size, no legend over data."""
-    from projector import legends_over_data, text_too_small
+    from projector import projector_problems
 
     narrow = dfl.iir_design("butter", 8, 20.0, 1000.0)
     b_res, a_res = ch.resonator(r=0.95, f0=100.0, fs=1000.0)
@@ -250,9 +250,5 @@ def test_figures_are_readable_on_a_projector():
             "zero phase": ch.zero_phase_figure(ch.zero_phase_scenario()),
             "rounding": ch.rounding_figure(dfl.round_coefficients(narrow, 16), narrow),
             **{f"widget {W.name}": W.static() for W in ch.WIDGETS}}
-    problems = {}
-    for name, fig in figs.items():
-        small, over = text_too_small(fig), legends_over_data(fig)
-        if small or over:
-            problems[name] = (small, over)
+    problems = projector_problems(figs)
     assert not problems, problems

@@ -184,7 +184,7 @@ def test_quantization_and_bumpless_scenarios():
 
 def test_figures_are_readable_on_a_projector():
     """Every figure of the notebook (as called there): text >= 10 pt at display size, no legend over data."""
-    from projector import legends_over_data, text_too_small
+    from projector import projector_problems
 
     figs = {"loop": ch.loop_diagram_figure(), "timing": ch.timing_figure(h=0.5, tau=0.25),
             "poles": ch.pole_map_figure(h=0.3), "zeros": ch.sampling_zeros_figure(),
@@ -193,10 +193,6 @@ def test_figures_are_readable_on_a_projector():
             "bumpless": ch.bumpless_figure(ch.bumpless_runs()),
             "quantization": ch.quantization_figure(ch.quantization_runs()),
             **{f"widget {W.name}": W.static() for W in ch.WIDGETS}}
-    problems = {}
-    for name, fig in figs.items():
-        small, over = text_too_small(fig), legends_over_data(fig)
-        if small or over:
-            problems[name] = (small[:4], over)
+    problems = projector_problems(figs, limit=4)
     plt.close("all")
     assert not problems, problems

@@ -10,7 +10,7 @@ from helpers.chapters import side_by_side
 def test_figures_are_readable_on_a_projector():
     """Every figure of the notebook (as called there, and the widget's other views): text >= 10 pt at
     display size, no legend over data."""
-    from projector import legends_over_data, text_too_small
+    from projector import projector_problems
 
     figs = {"definiteness": ch.definiteness_figure({"symmetric Q = [[2, 1], [1, 1]]": np.array([[2.0, 1.0], [1.0, 1.0]]),
                                                     "Q = [[1, 4], [0, 1]]": np.array([[1.0, 4.0], [0.0, 1.0]])}),
@@ -18,11 +18,7 @@ def test_figures_are_readable_on_a_projector():
             "identities": ch.IDENTITY.static(),
             "identities A.2": ch.IDENTITY.view(section="A.2").figure,
             "identities, cond 1e8": ch.IDENTITY.view(n=7, cond=1e8).figure}
-    problems = {}
-    for name, fig in figs.items():
-        small, over = text_too_small(fig), legends_over_data(fig)
-        if small or over:
-            problems[name] = (small, over)
+    problems = projector_problems(figs)
     assert not problems, problems
 
 
