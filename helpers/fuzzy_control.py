@@ -28,6 +28,7 @@ import scipy.linalg
 from . import numdiff
 from .fuzzy_inference import MamdaniFIS, defuzz
 from .fuzzy_sets import gbellmf, trapmf
+from .validation import check_callable
 from .validation import as_array, as_vector, check_int, check_scalar
 
 # ----------------------------------------------------------------------------------------
@@ -293,8 +294,7 @@ def simulate_loop(controller, plant: Plant = Plant(), *, r: float = 1.0, T: floa
 
     The actuator saturates at ``|u| <= u_max``.  Returns ``(t, y, u)``.
     """
-    if not callable(controller):
-        raise ValueError(f"controller: must be callable as u = controller(e, de), got {type(controller).__name__}")
+    check_callable("controller", controller, " as u = controller(e, de)")
     dt = check_scalar("dt", dt, low=0.0, low_open=True)
     n = int(round(check_scalar("T", T, low=0.0, low_open=True) / dt))
     Ad, Bd = plant.discretize(dt)

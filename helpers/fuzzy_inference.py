@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .fuzzy_sets import MF_FUNCTIONS, SNORMS, TNORMS, check_mf_params
+from .validation import check_instance
 from .validation import as_array, check_int
 
 class FISWarning(UserWarning):
@@ -203,8 +204,7 @@ class Token:
 
 def tokenize(rule: str) -> list[Token]:
     """Split a rule's text into tokens; an illegal character raises ``ValueError`` with its position."""
-    if not isinstance(rule, str):
-        raise ValueError(f"rule: must be a string, got {type(rule).__name__}")
+    check_instance("rule", rule, str, "a string")
     text = rule
     tokens, pos = [], 0
     while True:
@@ -377,8 +377,7 @@ def parse_rule(rule: str, inputs: list[Variable], outputs: list[Variable]) -> Ru
 
 def rule_to_text(rule: Rule, inputs: list[Variable], outputs: list[Variable]) -> str:
     """Canonical text of a parsed rule (round-trips through :func:`parse_rule`)."""
-    if not isinstance(rule, Rule):
-        raise ValueError(f"rule: must be a Rule (from parse_rule), got {type(rule).__name__}")
+    check_instance("rule", rule, Rule, "a Rule (from parse_rule)")
     inputs, outputs = _check_variables("inputs", inputs), _check_variables("outputs", outputs)
 
     def node(n, top=False):

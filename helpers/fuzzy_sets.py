@@ -31,6 +31,7 @@ from typing import Callable
 import numpy as np
 from scipy.optimize import brentq
 
+from .validation import check_callable
 from .validation import as_array, as_matrix, as_vector, check_int, check_scalar
 
 # ----------------------------------------------------------------------------------------
@@ -460,8 +461,7 @@ def check_tnorm(T: Callable, n: int = 21) -> dict[str, float]:
     monotonicity (``T`` non-decreasing in ``b``).  Returns ``{axiom: violation}``; all zero
     for a t-norm (up to rounding).
     """
-    if not callable(T):
-        raise ValueError(f"T: must be callable as T(a, b) on arrays of grades, got {type(T).__name__}")
+    check_callable("T", T, " as T(a, b) on arrays of grades")
     g = _grid(check_int("n", n, low=2))
     A, B = np.meshgrid(g, g, indexing="ij")
     A3, B3, C3 = np.meshgrid(g, g, g, indexing="ij")
@@ -478,8 +478,7 @@ def check_tnorm(T: Callable, n: int = 21) -> dict[str, float]:
 
 def check_snorm(S: Callable, n: int = 21) -> dict[str, float]:
     """Largest violation of each s-norm axiom (``S(a, 0) = a``, ``S(a, 1) = 1``, ...)."""
-    if not callable(S):
-        raise ValueError(f"S: must be callable as S(a, b) on arrays of grades, got {type(S).__name__}")
+    check_callable("S", S, " as S(a, b) on arrays of grades")
     g = _grid(check_int("n", n, low=2))
     A, B = np.meshgrid(g, g, indexing="ij")
     A3, B3, C3 = np.meshgrid(g, g, g, indexing="ij")

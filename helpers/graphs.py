@@ -36,6 +36,7 @@ import scipy.linalg
 import scipy.sparse
 import scipy.sparse.csgraph
 
+from .validation import check_instance
 from .validation import as_matrix, check_int, check_scalar
 
 #: The standard families :func:`standard_graph` builds, in the widgets' order.
@@ -220,8 +221,7 @@ def random_geometric_graph(n: int, radius: float, rng: np.random.Generator) -> G
     """
     n = check_int("n", n, low=2)
     radius = check_scalar("radius", radius, low=0.0, low_open=True)
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError(f"rng: must be a numpy.random.Generator, got {type(rng).__name__}")
+    check_instance("rng", rng, np.random.Generator, "a numpy.random.Generator")
     pos = rng.random((n, 2))
     d2 = np.sum((pos[:, None, :] - pos[None, :, :]) ** 2, axis=-1)
     A = (d2 <= radius ** 2).astype(float)

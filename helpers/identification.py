@@ -33,6 +33,7 @@ import numpy as np
 import scipy.linalg
 import scipy.stats
 
+from .validation import check_instance
 from .validation import as_array, as_matrix, as_vector, check_definite, check_int, check_scalar, warn_if_indefinite
 
 #: Default largest admissible condition number of ``Phi^T W Phi`` (excitation condition).
@@ -191,8 +192,7 @@ def ls_monte_carlo(Phi, theta, sigma: float, trials: int, rng) -> dict:
     theta = as_vector("theta", theta, size=n)
     sigma = check_scalar("sigma", sigma, low=0.0, low_open=True)
     trials = check_int("trials", trials, low=2)
-    if not isinstance(rng, np.random.Generator):
-        raise ValueError(f"rng: must be a numpy.random.Generator (np.random.default_rng(seed)), got {type(rng).__name__}")
+    check_instance("rng", rng, np.random.Generator, "a numpy.random.Generator (np.random.default_rng(seed))")
     if m <= n:
         raise ValueError(f"Phi: the statistics need m > n rows, got m={m}, n={n}")
     N = excitation_check(Phi)

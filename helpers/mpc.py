@@ -13,6 +13,7 @@ from functools import cached_property
 
 import numpy as np
 
+from .validation import check_instance
 from .validation import as_array, as_matrix, as_vector, check_definite, check_int, check_scalar, warn_if_indefinite
 
 
@@ -1135,8 +1136,7 @@ def simulate(controller, A, B, x0, n_steps: int, *, C=None, u_prev=None, referen
 
 def violation(run: ClosedLoop, F=None, f=None, u_min=None, u_max=None, du_min=None, du_max=None) -> dict:
     """Largest violation (>= 0) of each kind of constraint along a closed-loop run."""
-    if not isinstance(run, ClosedLoop):
-        raise ValueError(f"run: must be a ClosedLoop (from helpers.mpc.simulate), got {type(run).__name__}")
+    check_instance("run", run, ClosedLoop, "a ClosedLoop (from helpers.mpc.simulate)")
     out = {}
     if F is not None:
         out["state"] = float(max(0.0, np.max(run.x[1:] @ as_array("F", F).T - as_array("f", f))))

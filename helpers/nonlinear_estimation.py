@@ -72,6 +72,7 @@ import scipy.optimize
 from . import kalman as km
 from . import numdiff
 from . import unscented as ut
+from .validation import check_instance
 from .validation import (COVARIANCE_HINT, as_array, as_matrix, as_vector, check_covariance, check_int, check_scalar,
                          cholesky)
 
@@ -494,8 +495,7 @@ class GaussianFilterResult:
 
 
 def _check_model(model) -> StateSpaceModel:
-    if not isinstance(model, StateSpaceModel):
-        raise ValueError(f"model: must be a StateSpaceModel (helpers.nonlinear_estimation), got {type(model).__name__}")
+    check_instance("model", model, StateSpaceModel, "a StateSpaceModel (helpers.nonlinear_estimation)")
     return model
 
 

@@ -13,6 +13,7 @@ from typing import Callable
 
 import numpy as np
 
+from .validation import check_callable
 from .validation import as_array, as_vector, check_scalar
 
 #: Default step for first derivatives: eps**(1/3) is the optimum for central differences.
@@ -108,8 +109,7 @@ def step_study(estimate: Callable[[float], np.ndarray], exact, steps) -> np.ndar
         the curve is V-shaped: truncation error ``~h^2`` on the right, rounding error
         ``~eps/h`` on the left, minimum near :data:`H_FIRST`.
     """
-    if not callable(estimate):
-        raise ValueError(f"estimate: must be callable as estimate(h), got {type(estimate).__name__}")
+    check_callable("estimate", estimate, " as estimate(h)")
     exact = as_array("exact", exact)
     steps = as_vector("steps", steps)
     if np.any(steps <= 0):

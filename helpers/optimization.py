@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .validation import check_instance
 from .validation import as_array, as_matrix, as_vector, check_definite, check_int, check_scalar
 
 VERDICTS = ("minimum", "maximum", "saddle", "singular")
@@ -238,8 +239,7 @@ def lagrange_kkt_system(Q, R, B, c):
 
 
 def _check_qp(qp) -> "QP":
-    if not isinstance(qp, QP):
-        raise ValueError(f"qp: must be a QP (helpers.optimization.QP), got {type(qp).__name__}")
+    check_instance("qp", qp, QP, "a QP (helpers.optimization.QP)")
     return qp
 
 

@@ -53,6 +53,7 @@ import scipy.linalg
 import scipy.optimize
 import scipy.signal
 
+from .validation import check_instance
 from .validation import as_complex, as_matrix, as_vector, check_int, check_scalar
 
 #: The methods of :func:`c2d_tf`.
@@ -100,18 +101,8 @@ def check_plant(A, B, C=None, *, names=("A", "B", "C")):
 
 
 _SAMPLED = ("Phi", "Gamma", "C")
-
-
-def _check_rst(rst) -> "RST":
-    if not isinstance(rst, RST):
-        raise ValueError(f"rst: must be an RST controller (helpers.sampled_data.RST), got {type(rst).__name__}")
-    return rst
-
-
-def _check_pid(pid) -> "PID":
-    if not isinstance(pid, PID):
-        raise ValueError(f"pid: must be a PID (helpers.sampled_data.PID), got {type(pid).__name__}")
-    return pid
+#: What the object arguments must be (for check_instance's messages).
+_RST, _PID = "an RST controller (helpers.sampled_data.RST)", "a PID (helpers.sampled_data.PID)"
 
 
 def check_poly(name: str, p) -> np.ndarray:
@@ -720,7 +711,7 @@ def _lfilter(num, den, x):
 
 def closed_loop_poles(b, a, rst: RST) -> np.ndarray:
     """Roots of the closed-loop characteristic polynomial ``a R + b S``."""
-    b, a, rst = _signal("b", b), _signal("a", a), _check_rst(rst)
+    b, a, rst = _signal("b", b), _signal("a", a), check_instance("rst", rst, RST, _RST)
     return np.roots(np.polyadd(np.polymul(a, rst.R), np.polymul(b, rst.S)))
 
 
@@ -894,7 +885,7 @@ def closed_loop_ss(Phi, Gamma, C, rst: RST):
     """State-space form of the sampled loop (states ``[x; x_c]``), inputs ``[r, d, n]``, outputs
     ``[y, u]``: ``(A_cl, B_cl, C_cl, D_cl)``.  Its eigenvalues are the roots of ``a R + b S``."""
     Phi, Gamma, C = check_plant(Phi, Gamma, C, names=_SAMPLED)
-    R = _check_rst(rst).R
+    R = check_instance("rst", rst, RST, _RST).R
     num = np.vstack([_pad_to(rst.T, R.size), -_pad_to(rst.S, R.size)])
     if R.size == 1:
         Ac, Bc, Cc, Dc = np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), (num[:, 0] / R[0])[None, :]
@@ -956,7 +947,7 @@ class PID:
 
 def pid_polynomials(pid: PID):
     """The continuous PID as ``R_c(s) u = T_c(s) r - S_c(s) y`` (``R_c`` monic)."""
-    K, Ti, Td, N, bw = _check_pid(pid).K, pid.Ti, pid.Td, pid.N, pid.b
+    K, Ti, Td, N, bw = check_instance("pid", pid, PID, _PID).K, pid.Ti, pid.Td, pid.N, pid.b
     filt = np.array([Td / N, 1.0]) if Td > 0 else np.ones(1)
     integ = np.array([1.0, 0.0]) if math.isfinite(Ti) else np.ones(1)
     R = np.polymul(integ, filt)
@@ -1057,7 +1048,7 @@ def pid_loop(Phi, Gamma, C, pid: PID, h: float, r, *, u_max: float = math.inf,
     saturation makes this loop inherently sequential: one lean Python loop over the samples.
     """
     Phi, Gamma, C = check_plant(Phi, Gamma, C, names=_SAMPLED)
-    pid = _check_pid(pid)
+    pid = check_instance("pid", pid, PID, _PID)
     h = check_h(h)
     r = _signal("r", r)
     N = r.size

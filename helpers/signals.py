@@ -47,6 +47,7 @@ from typing import Callable
 import numpy as np
 import scipy.signal
 
+from .validation import check_instance
 from .validation import as_complex, as_vector, check_int, check_scalar
 
 #: The four windows of the chapter, by their ``scipy.signal.get_window`` names.
@@ -151,8 +152,7 @@ class Signal:
 
 
 def _check_signal(sig) -> "Signal":
-    if not isinstance(sig, Signal):
-        raise ValueError(f"sig: must be a Signal (helpers.signals.Signal), got {type(sig).__name__}")
+    check_instance("sig", sig, Signal, "a Signal (helpers.signals.Signal)")
     return sig
 
 

@@ -38,6 +38,7 @@ import scipy.linalg
 from scipy.linalg import lapack as _lapack
 
 from . import numdiff
+from .validation import check_callable
 from .validation import (as_array, as_matrix, as_vector, check_covariance, check_definite, check_int, check_scalar,
                          cholesky, first_indefinite)
 
@@ -132,14 +133,9 @@ def _points(x, D):
     return X
 
 
-def _check_callable(name: str, f) -> None:
-    if not callable(f):
-        raise ValueError(f"{name}: must be callable, got {type(f).__name__}")
-
-
 def columnwise(f: Callable) -> Callable:
     """Turn ``f(x) -> y`` on one point into the vectorized ``F(X) -> Y`` on column points."""
-    _check_callable("f", f)
+    check_callable("f", f)
 
     def F(*arrays):
         cols = [np.atleast_1d(np.asarray(f(*(a[:, i] for a in arrays)), dtype=float))
@@ -402,7 +398,7 @@ def compare_methods(f, mu, P, exact_mean, exact_cov, *, rng, n_mc=1000, N_gh=10,
     Errors are the 2-norm of the mean difference and the relative Frobenius error of the
     covariance.  ``ut_params`` lists (alpha, beta, kappa) settings of the UT.
     """
-    _check_callable("f", f)
+    check_callable("f", f)
     exact_mean = np.atleast_1d(as_array("exact_mean", exact_mean))
     exact_cov = np.atleast_2d(as_array("exact_cov", exact_cov))
     results = [linearized_transform(f, mu, P, jacobian),

@@ -64,6 +64,22 @@ def as_complex(name: str, value) -> np.ndarray:
         raise ValueError(f"{name}: must be numeric (an array of real or complex numbers), got {_short(value)}") from None
 
 
+def check_instance(name: str, value, cls, what: str):
+    """Return ``value`` if it is a ``cls``, else ``ValueError("<name>: must be <what>, got <type>")``:
+    for object arguments (a controller, a design, a model, a Generator)."""
+    if not isinstance(value, cls):
+        raise ValueError(f"{name}: must be {what}, got {type(value).__name__}")
+    return value
+
+
+def check_callable(name: str, value, how: str = ""):
+    """Return ``value`` if it is callable, else ``ValueError("<name>: must be callable<how>, got <type>")``
+    (``how`` says how it is called, e.g. ``" as T(a, b) on arrays of grades"``)."""
+    if not callable(value):
+        raise ValueError(f"{name}: must be callable{how}, got {type(value).__name__}")
+    return value
+
+
 def as_matrix(name: str, value, *, shape=None, square: bool = False) -> np.ndarray:
     """Return ``value`` as a finite 2-D float array, checking its shape.
 
