@@ -91,9 +91,9 @@ def test_two_term_fit_finds_the_asymptotic_exponent_under_a_fixed_cost():
 
 def test_a_long_run_that_hands_back_an_indefinite_matrix_silently_is_missed():
     bad = np.stack([np.eye(2), np.diag([1.0, -1.0])])
-    assert longruns._row("P", "p", 2, bad, None, [], 0.0, stack=bad)["verdict"] == "MISSED"
-    assert longruns._row("P", "p", 2, bad, None, ["P: ... at step 1"], 0.0, stack=bad)["verdict"] == "met"
-    assert longruns._row("P", "p", 2, None, "P: refused at step 1", [], 0.0)["verdict"] == "met"
+    assert longruns._row("P", "p", 2, None, [], 0.0, stack=bad)["verdict"] == "MISSED"
+    assert longruns._row("P", "p", 2, None, ["P: ... at step 1"], 0.0, stack=bad)["verdict"] == "met"
+    assert longruns._row("P", "p", 2, "P: refused at step 1", [], 0.0)["verdict"] == "met"
     inf = np.stack([np.eye(2), np.full((2, 2), np.inf)])
-    assert longruns._row("P", "p", 2, inf, None, [], 0.0, stack=inf)["verdict"] == "MISSED"
-    assert longruns._row("P", "p", 2, (None, -1e-3, 0.0), None, [], 0.0, min_eig=-1e-3)["verdict"] == "MISSED"
+    assert longruns._row("P", "p", 2, None, [], 0.0, stack=inf)["verdict"] == "MISSED"
+    assert longruns._row("P", "p", 2, None, [], 0.0, min_eig=-1e-3)["verdict"] == "MISSED"

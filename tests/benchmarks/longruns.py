@@ -51,10 +51,13 @@ def _stiff():
     return A, np.array([[1.0, 0.0, 0.0]]), np.diag([1e-12, 1e-10, 1e2]), np.array([[1e-10]])
 
 
+#: The change of units of the badly scaled problems: states 10^4 apart.
+SCALE = np.diag([1e-4, 1.0, 1e4])
+
+
 def _scaled():
     A, C, _, _ = _stiff()
-    T = np.diag([1e-4, 1.0, 1e4])
-    Ti = np.linalg.inv(T)
+    T, Ti = SCALE, np.linalg.inv(SCALE)
     return T @ A @ Ti, C @ Ti, T @ np.diag([1e-4, 1e-3, 1e-2]) @ T.T, np.array([[1e-2]])
 
 
@@ -78,7 +81,7 @@ def _run(fn):
     return out, err, said, time.perf_counter() - t0
 
 
-def _row(what, problem, steps, out, err, said, seconds, *, stack=None, min_eig=None):
+def _row(what, problem, steps, err, said, seconds, *, stack=None, min_eig=None):
     """One result row: what ran, the outcome, the independent check, the verdict."""
     bad_step = None
     if stack is not None:
@@ -115,7 +118,7 @@ def kf_rows(steps):
         n = A.shape[0]
         for form in km.RECURSION_FORMS:
             out, err, said, s = _run(lambda: km.covariance_recursion(np.eye(n), A, C, Q, R, steps, form=form))
-            rows.append(_row(f"KF covariance, {form}", name, steps, out, err, said, s,
+            rows.append(_row(f"KF covariance, {form}", name, steps, err, said, s,
                              min_eig=None if out is None else out[1]))
     return rows
 
@@ -128,7 +131,7 @@ def ukf_rows(steps, rng):
         ys = rng.standard_normal((steps, 1))
         out, err, said, s = _run(lambda: ut.unscented_kalman_filter(
             ys, np.zeros(n), np.eye(n), lambda X: A @ X, lambda X: C @ X, Q, R, augmented=False))
-        rows.append(_row("UKF (additive), linear model", name, steps, out, err, said, s,
+        rows.append(_row("UKF (additive), linear model", name, steps, err, said, s,
                          stack=None if out is None else out[1]))
     return rows
 
@@ -146,7 +149,7 @@ def rls_rows(steps, rng):
     for name, (Phi, lam) in cases.items():
         y = Phi @ np.array([1.0, -0.5]) + 0.01 * rng.standard_normal(steps)
         out, err, said, s = _run(lambda: ident.rls(Phi, y, lam=lam))
-        rows.append(_row("RLS with forgetting (7.18)-(7.20)", name, steps, out, err, said, s,
+        rows.append(_row("RLS with forgetting (7.18)-(7.20)", name, steps, err, said, s,
                          stack=None if out is None else out.P))
     return rows
 
@@ -154,8 +157,7 @@ def rls_rows(steps, rng):
 def riccati_rows(steps):
     A, _, _, _ = _stiff()
     B = np.array([[0.0], [0.0], [0.1]])
-    T = np.diag([1e-4, 1.0, 1e4])
-    Ti = np.linalg.inv(T)
+    T, Ti = SCALE, np.linalg.inv(SCALE)
     cases = {"stiff": (A, B, np.diag([1e-12, 1e-10, 1e2]), np.array([[1e-10]])),
              "badly scaled": (T @ A @ Ti, T @ B, Ti.T @ Ti, np.array([[1.0]])),
              "nearly undetectable": (np.diag([1.0, 0.999]), np.array([[1.0], [1e-6]]), np.diag([1e-12, 1.0]),
@@ -164,7 +166,7 @@ def riccati_rows(steps):
     for name, (A_, B_, Q_, R_) in cases.items():
         n = A_.shape[0]
         out, err, said, s = _run(lambda: lqr.dlqr_finite(A_, B_, Q_, R_, np.zeros((n, n)), steps))
-        rows.append(_row("Riccati recursion (5.25)", name, steps, out, err, said, s,
+        rows.append(_row("Riccati recursion (5.25)", name, steps, err, said, s,
                          stack=None if out is None else out.S))
     return rows
 
