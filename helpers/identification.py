@@ -794,10 +794,21 @@ def extended_ls(y, u, na: int, nb: int, nc: int, *, lam: float = 1.0, p0: float 
 
 
 def _stable_poly(c) -> bool:
-    """True if ``z^nc + c_1 z^(nc-1) + ... + c_nc`` has all roots strictly inside the unit circle."""
-    if c.size == 0:
-        return True
-    return bool(np.max(np.abs(np.roots(np.concatenate([[1.0], c])))) < 1.0)
+    """True if ``z^nc + c_1 z^(nc-1) + ... + c_nc`` has all roots strictly inside the unit circle.
+
+    The Schur-Cohn (Jury) step-down test: the polynomial is stable iff every reflection coefficient
+    ``k`` met while reducing its degree has ``|k| < 1``, reducing ``a`` to ``(a_i - k a_(n-i)) / (1 - k^2)``.
+    A few float operations per degree in place of the eigenvalues of the companion matrix that
+    ``np.roots`` computes: RML calls this at every sample (tested against ``np.roots`` in tests/test_identification.py).
+    """
+    a = [1.0, *(float(v) for v in c)]
+    while len(a) > 1:
+        k = a[-1]
+        if not abs(k) < 1.0:
+            return False
+        d = 1.0 - k * k
+        a = [(a[i] - k * a[-1 - i]) / d for i in range(len(a) - 1)]
+    return True
 
 
 def recursive_ml(y, u, na: int, nb: int, nc: int, *, lam: float = 1.0, p0: float = 1e3) -> ELSResult:

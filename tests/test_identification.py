@@ -670,3 +670,20 @@ def test_windup_overflow_is_reported_not_returned_as_nan():
         idf.rls(Phi, y, lam=0.95, p0=100.0, store_P=False)
     ok = idf.rls(Phi, y, lam=0.95, p0=100.0, trace_P=1.0, store_P=False)
     assert np.all(np.isfinite(ok.theta)) and ok.trace_P.max() <= 1.0 + 1e-12
+
+
+def test_stability_step_down_test_agrees_with_the_roots():
+    """RML's per-sample stability test of C_hat (Schur-Cohn step-down) against ``np.roots``, on
+    seeded random polynomials of degree 1 to 5 away from the unit circle."""
+    from helpers.identification import _stable_poly
+
+    rng = np.random.default_rng(7)
+    checked = 0
+    for n in range(1, 6):
+        for _ in range(2000):
+            c = rng.uniform(-2.0, 2.0, n) * rng.choice([0.3, 1.0, 2.0])
+            radius = np.max(np.abs(np.roots(np.concatenate([[1.0], c]))))
+            if abs(radius - 1.0) > 1e-9:
+                assert _stable_poly(c) == (radius < 1.0), c
+                checked += 1
+    assert checked > 9000 and _stable_poly(np.array([]))
