@@ -513,7 +513,6 @@ def covariance_recursion(P0, A, C, Q, R, n_steps: int, *, G=None, form: str = "j
         return _information_filter_recursion(P0, A, C, Q, R, n_steps, G)
     I = np.eye(n)
     P = P0.copy()
-    min_eig, max_asym = np.inf, 0.0
     Ps = np.empty((n_steps, n, n))
     CtRinvC = C.T @ np.linalg.solve(R, C)
     for k in range(n_steps):
@@ -534,8 +533,9 @@ def covariance_recursion(P0, A, C, Q, R, n_steps: int, *, G=None, form: str = "j
                 P = IKC @ Pp @ IKC.T + K @ R @ K.T
             P = (P + P.T) / 2
         Ps[k] = P
-        max_asym = max(max_asym, float(np.max(np.abs(P - P.T))))
-        min_eig = min(min_eig, float(np.linalg.eigvalsh(P)[0]))
+    # every step is checked, in one batched call each after the loop (the same LAPACK routine per matrix)
+    min_eig = float(np.linalg.eigvalsh(Ps)[:, 0].min())
+    max_asym = float(np.max(np.abs(Ps - Ps.transpose(0, 2, 1))))
     _warn_indefinite("P", Ps, form)
     return P, min_eig, max_asym
 
