@@ -605,8 +605,9 @@ def loop_frequency_response(A, B, K, omega, *, discrete: bool = False, h: float 
         kv = (K @ V).ravel()
         vb = np.linalg.solve(V, B).ravel()
         return (kv * vb / (s[:, None] - w[None, :])).sum(axis=1)
-    I = np.eye(n)
-    return np.array([(K @ np.linalg.solve(si * I - A, B))[0, 0] for si in s])
+    # defective A (e.g. a Jordan block): one batched solve of (s I - A) X = B over all frequencies
+    X = np.linalg.solve(s[:, None, None] * np.eye(n) - A, np.broadcast_to(B, (s.size, n, 1)))
+    return (K @ X)[:, 0, 0]
 
 
 def gain_interval(A, B, K, *, discrete: bool, g_max: float = 1e4, tol: float = 1e-6):
