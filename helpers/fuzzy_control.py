@@ -22,6 +22,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import functools
+
 import numpy as np
 import scipy.linalg
 
@@ -193,9 +195,22 @@ def clip_aggregate(levels, x=None):
     levels = as_vector("levels", levels, size=4)
     if np.any(levels < 0) or np.any(levels > 1):
         raise ValueError("levels: grades must lie in [0, 1]")
-    x = np.linspace(0.0, 1.0, 101) if x is None else as_vector("x", x)
-    outs = [gbellmf(x, p) for _, p in LIKELIHOOD_MFS.values()]
+    if x is None:
+        x, outs = _likelihood_sets()
+    else:
+        x = as_vector("x", x)
+        outs = [gbellmf(x, p) for _, p in LIKELIHOOD_MFS.values()]
     return x, np.max([np.minimum(w, o) for w, o in zip(levels, outs)], axis=0)
+
+
+@functools.lru_cache(maxsize=1)
+def _likelihood_sets():
+    """The default grid (101 points on [0, 1]) and the four likelihood sets on it, read-only."""
+    x = np.linspace(0.0, 1.0, 101)
+    outs = [gbellmf(x, p) for _, p in LIKELIHOOD_MFS.values()]
+    for a in (x, *outs):
+        a.setflags(write=False)
+    return x, outs
 
 
 # ----------------------------------------------------------------------------------------
@@ -218,14 +233,31 @@ def scratch_surface(n_freq: int = 51, n_amp: int = 51, **kw):
     return F, A, Z
 
 
+_X_FREQ = np.arange(51) * 0.01      # the program's 0.01 grids of frequency and amplitude
+_X_AMP = np.arange(1001) * 0.01
+_X_FREQ.setflags(write=False)
+_X_AMP.setflags(write=False)
+
+
+@functools.lru_cache(maxsize=None)
+def _freq_grades(i: int) -> tuple:
+    """Grades (low, fine, high) of the frequency-grid sample ``i`` (computed once per sample)."""
+    return tuple(float(trapmf(_X_FREQ[i:i + 1], FREQ_MFS[k][1])[0]) for k in ("low", "fine", "high"))
+
+
+@functools.lru_cache(maxsize=None)
+def _amp_grades(j: int) -> tuple:
+    """Grades (low, fine) of the amplitude-grid sample ``j`` (computed once per sample)."""
+    return tuple(float(gbellmf(_X_AMP[j:j + 1], AMP_MFS[k][1])[0]) for k in ("low", "fine"))
+
+
 def _scratch_point(freq, amp, *, method="mom", fix_slip=False, rule7=False):
-    # Feed a (frequency, amplitude) pair through the program's fuzzification and inference.
-    x_freq = np.arange(51) * 0.01
-    x_amp = np.arange(1001) * 0.01
-    i = int(np.argmin(np.abs(freq - x_freq)))
-    j = int(np.argmin(np.abs(amp - x_amp)))
-    F = np.array([trapmf(x_freq[i:i + 1], FREQ_MFS[k][1])[0] for k in ("low", "fine", "high")])
-    A = np.array([gbellmf(x_amp[j:j + 1], AMP_MFS[k][1])[0] for k in ("low", "fine")])
+    # Feed a (frequency, amplitude) pair through the program's fuzzification and inference; the
+    # grades of each grid sample are the same at every point of a surface, so they are cached.
+    i = int(np.argmin(np.abs(freq - _X_FREQ)))
+    j = int(np.argmin(np.abs(amp - _X_AMP)))
+    F = np.array(_freq_grades(i))
+    A = np.array(_amp_grades(j))
     y = np.zeros(4)
     y[3] = min(F[1], A[1])
     y[2] = max(min(F[1], A[0]), min(F[2], A[1]), min(F[0], A[1]))
