@@ -509,12 +509,13 @@ class PreviewRun:
     u_causal: np.ndarray
 
 
-def preview_runs(A, B, C, K_inf, Nbar, *, Qy: float = 100.0, R: float = 0.1, P: float = 100.0,
+def preview_runs(A, B, C, K_inf, Nbar, *, Qy: float = 100.0, R: float = 0.1, Py: float = 100.0,
                  step: float = 0.3, k_step: int = 60, N: int = 120, h: float = 0.1) -> PreviewRun:
-    """Both loops from rest on ``r(k) = step`` for ``k >= k_step`` (0 before)."""
+    """Both loops from rest on ``r(k) = step`` for ``k >= k_step`` (0 before); ``Qy``, ``Py`` are the
+    tracking weights on ``C x - r`` at each step and at the final step (the notebook's ``Q_y``, ``P_y``)."""
     k = np.arange(N + 1)
     r = step * (k >= k_step).astype(float)
-    Ktr, Kv, v = tracking_finite(A, B, C, [[Qy]], [[R]], [[P]], r[:, None])
+    Ktr, Kv, v = tracking_finite(A, B, C, [[Qy]], [[R]], [[Py]], r[:, None])
     xp, up = simulate_tracking(A, B, Ktr, Kv, v, np.zeros(A.shape[0]))
     xc = np.zeros((N + 1, A.shape[0]))
     uc = np.zeros((N, B.shape[1]))
@@ -603,7 +604,7 @@ def augmented_cost_forms(A, B, Q, R, S_N, x, u, lam):
     return float(J_def), float(from1), float(from0), float(H(0) - lam[0] @ x[0])
 
 
-def tracking_perturbation_check(A, B, C, Qy, R, P, r, u, x0, delta: float = 0.01):
+def tracking_perturbation_check(A, B, C, Qy, R, Py, r, u, x0, delta: float = 0.01):
     """The tracker's input sequence is the minimiser of :func:`~helpers.lqr.tracking_cost`: changing any
     single ``u(k)`` by ``+-delta`` raises the cost.  Returns ``(J at u, smallest increase, largest
     increase)`` over all ``k`` and both signs (open-loop replay of the input sequence)."""
@@ -615,7 +616,7 @@ def tracking_perturbation_check(A, B, C, Qy, R, P, r, u, x0, delta: float = 0.01
         x[0] = x0
         for k in range(len(useq)):
             x[k + 1] = A @ x[k] + B @ useq[k]
-        return tracking_cost(x, useq, C, Qy, R, P, r)
+        return tracking_cost(x, useq, C, Qy, R, Py, r)
 
     J0 = cost(u)
     inc = []
