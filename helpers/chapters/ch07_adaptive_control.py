@@ -779,7 +779,7 @@ def _forgetting_requirements():
 EXERCISES = (
     Exercise(
         id="7.1", title="covariance of the LS estimate",
-        statement="y(k) = θ₁ + θ₂ k + e(k), k = 0 … 4, with white e of standard deviation σ = 0.5 and true "
+        statement="y(k) = θ₁ + θ₂ k + w(k), k = 0 … 4, with white w of standard deviation σ = 0.5 and true "
                   "θ = [2, −1]. Give the covariance matrix of the LS estimate θ̂ (7.12).",
         checker=lambda a: matrix_feedback(
             a, _ls_cov_solution(), rtol=1e-4, what="cov(theta_hat)", symmetric=True,
@@ -814,17 +814,18 @@ EXERCISES = (
         id="7.3", title="the LMS step-size bound",
         statement="The projection-widget regressors are white with standard deviations (1, 2, 0.5), so "
                   "E[φφᵀ] = diag(1, 4, 0.25). Give the largest LMS step size γ for which LMS converges in the mean "
-                  "(noise-free).",
+                  "(noise-free). (Only the mean: the worked solution shows that a single run diverges below this bound.)",
         checker=lambda a: scalar_feedback(
             a, 0.5, rtol=1e-6, what="the bound",
             known=[(2.0, "2 is the bound of the normalized projection algorithm (7.29); LMS is not normalized: "
-                         "gamma < 2 / eig_max(E[phi phi^T]) (see ERRATA 7-10)"),
+                         "its mean converges for gamma < 2 / eig_max(E[phi phi^T]) (see ERRATA 7-10)"),
                    (8.0, "that is 2 / eig_min; the fastest mode sets the bound: 2 / eig_max")]),
         solution=lambda: 0.5, expects="a number",
         wrong=((2.0, "ERRATA 7-10"), (8.0, "eig_max")),
         worked="solution = 2 / np.linalg.eigvalsh(np.diag([1.0, 4.0, 0.25])).max()\n"
+               "# 2/eig_max bounds the mean; the iterate needs a smaller gamma (it diverges at 0.45 < 0.5)\n"
                "Phi_p0, y_p0 = ch.projection_problem(sigma=0.0)\n"
-               "for g in (0.45, 0.55):\n"
+               "for g in (0.3, 0.45, 0.55):\n"
                "    print(g, 'final error', f\"{np.linalg.norm(idf.lms(Phi_p0, y_p0, gamma=g)[-1] - ch.PROJ_THETA):.1e}\")"),
     Exercise(
         id="7.4", title="choose a forgetting factor",
