@@ -482,7 +482,7 @@ def _relative_error(P, exact):
 
 
 def conditioning_study(rs=(1e-2, 1e-6, 1e-10), n_steps: int = 2000, p0: float = 1e6) -> ConditioningStudy:
-    """Every form of :data:`helpers.kalman.RECURSION_FORMS` on ``P(0) = p0 I``, ``Q = 0``, ``R`` in ``rs``."""
+    """Every form of :data:`helpers.kalman.RECURSION_FORMS` on ``P^-(0) = p0 I`` (before the first measurement), ``Q = 0``, ``R`` in ``rs``."""
     mdl = constant_velocity_model(dt=1.0, q=0.01, r=1.0)
     A, Cm, G = mdl["A"], mdl["C"], mdl["G"]
     Q0, P0_ill = np.array([[0.0]]), p0 * np.eye(2)
@@ -743,16 +743,16 @@ EXERCISES = (
         id="10.1", title="weighted least squares",
         statement="A position is measured at t = 0, 1, 2, 3 s: y = [1.9, 3.4, 3.6, 4.1] m, alternately with standard "
                   "deviation 0.5 m and 2 m (R = diag(0.25, 4, 0.25, 4)). With H = [1 t], estimate "
-                  "θ = [p0, v] by WLS (10.7).",
+                  "θ = [p0, v] by WLS (10.6).",
         checker=lambda a: matrix_feedback(
             a, _wls_solution(), rtol=1e-4, what="theta",
             known=[(np.linalg.lstsq(_EX_H, _EX_Y, rcond=None)[0],
-                    "that is ordinary least squares: it ignores R; weight each residual by R^-1 (10.7)")]),
+                    "that is ordinary least squares: it ignores R; weight each residual by R^-1 (10.6)")]),
         solution=_wls_solution, expects="a vector [p0, v]",
         wrong=((np.linalg.lstsq(_EX_H, _EX_Y, rcond=None)[0], "ordinary least squares"), ([1.0, 2.0, 3.0], "shape")),
         worked="H_ = np.column_stack([np.ones(4), np.arange(4.0)])\n"
                "R_ = np.diag([0.25, 4.0, 0.25, 4.0]); y_ = np.array([1.9, 3.4, 3.6, 4.1])\n"
-               "solution = np.linalg.solve(H_.T @ np.linalg.inv(R_) @ H_, H_.T @ np.linalg.inv(R_) @ y_)   # (10.7)\n"
+               "solution = np.linalg.solve(H_.T @ np.linalg.inv(R_) @ H_, H_.T @ np.linalg.inv(R_) @ y_)   # (10.6)\n"
                "print(np.round(solution, 4).tolist())"),
     Exercise(
         id="10.2", title="steady-state Kalman gain",
