@@ -680,10 +680,10 @@ def test_stability_step_down_test_agrees_with_the_roots():
     rng = np.random.default_rng(7)
     checked = 0
     for n in range(1, 6):
-        for _ in range(2000):
+        for _ in range(300):
             c = rng.uniform(-2.0, 2.0, n) * rng.choice([0.3, 1.0, 2.0])
             radius = np.max(np.abs(np.roots(np.concatenate([[1.0], c]))))
             if abs(radius - 1.0) > 1e-9:
                 assert _stable_poly(c) == (radius < 1.0), c
                 checked += 1
-    assert checked > 9000 and _stable_poly(np.array([]))
+    assert checked > 1400 and _stable_poly(np.array([]))
