@@ -1,7 +1,8 @@
 # Two commands on a fresh machine with Python 3.11+ and make:
 #   make lab    create .venv, install environment.txt, start JupyterLab on notebooks/ (opens 00_index.ipynb)
 #   make test   create/update .venv, add the test oracles, run unit tests + every notebook (nbval)
-#               + the browser (UI) tests when /usr/bin/chromium is there (else one line says how)
+#               + the browser (UI) tests when /usr/bin/chromium is there (else one line says how);
+#               the quick tier: FULL=1 adds the slow tests (CI runs make test FULL=1)
 #   make demo NB=<notebook>   one notebook as a code-hidden Voila dashboard (classroom mode)
 # Both are idempotent: installs are keyed on the content of the requirement files.
 
@@ -31,13 +32,18 @@ DEMO_NB     = $(if $(wildcard $(NB)),$(NB),notebooks/$(basename $(notdir $(NB)))
 ROOT_FLAG := $(if $(filter 0,$(shell id -u)),--allow-root,)
 
 export MPLBACKEND := Agg
+# Bytecode caches (__pycache__/, git-ignored) are written even where the environment asks not to
+# (PYTHONDONTWRITEBYTECODE=1 in some containers): without them every process compiles helpers/ again
+# and pytest rewrites the asserts of every test module again, about 10 s per pytest process.
+unexport PYTHONDONTWRITEBYTECODE
 export PYDEVD_DISABLE_FILE_VALIDATION := 1
 
 .PHONY: lab test unit ui demo nbtest determinism notebooks seedmap bench venv clean help
 
 help:
 	@echo "make lab        start JupyterLab on notebooks/, opened on the index 00_index.ipynb (creates .venv on first use)"
-	@echo "make test       unit tests + all notebooks under nbval + browser tests + seed-equation summary"
+	@echo "make test       unit tests + all notebooks under nbval + browser tests + seed-equation summary (quick tier)"
+	@echo "make test FULL=1  the same with the slow tests and every chapter's exercise in the browser (what CI runs)"
 	@echo "make ui         only the browser tests: every notebook and widget in JupyterLab + the Voila demo"
 	@echo "make demo NB=A_matrix_algebra   serve one notebook as a code-hidden dashboard (Voila)"
 	@echo "make notebooks  re-execute every notebook in place (deterministic, normalized)"
@@ -54,8 +60,12 @@ $(VENV)/pyvenv.cfg:
 # JupyterLab defaults for a classroom without network: no news or update-check toast.
 LAB_OVERRIDES := $(VENV)/share/jupyter/lab/settings/overrides.json
 
+# rfc3987-syntax: see environment.txt (4-6 s at every import of nbformat or jupyter_server, for a JSON-schema
+# format no Jupyter schema uses).
+DROP_SLOW_IMPORTS := $(VPY) -m pip uninstall --quiet --yes rfc3987-syntax 2>/dev/null || true
 $(RUN_STAMP): $(VENV)/pyvenv.cfg
 	$(VPY) -m pip install --quiet -r environment.txt
+	$(DROP_SLOW_IMPORTS)
 	mkdir -p $(dir $(LAB_OVERRIDES))
 	echo '{"@jupyterlab/apputils-extension:notification": {"fetchNews": "false", "checkForUpdates": false}}' > $(LAB_OVERRIDES)
 	rm -f $(VENV)/.stamp-runtime-*
@@ -63,6 +73,7 @@ $(RUN_STAMP): $(VENV)/pyvenv.cfg
 
 $(TEST_STAMP): $(RUN_STAMP)
 	$(VPY) -m pip install --quiet -r tests/reference-requirements.txt -r tests/ui-requirements.txt
+	$(DROP_SLOW_IMPORTS)
 	rm -f $(VENV)/.stamp-test-*
 	touch $@
 
@@ -88,15 +99,28 @@ lab: $(RUN_STAMP)
 # In this run the browser executes only each notebook's set-up, widget and exercise cells (nbval
 # executes every cell beside it) and answers one exercise per chapter through the page;
 # `make ui` keeps the defaults of tests/ui (every cell, two exercises).
+# Two tiers. `make test` is the quick tier, for every commit: the unit tests but the slow ones
+# (-m "not slow"; SLOW_TESTS in tests/conftest.py lists them and why; 25 hypothesis examples per
+# property instead of 100), every notebook under nbval,
+# and the browser suite answering the default two exercises through the page. `make test FULL=1`
+# (what .ci/run calls) runs everything: the slow tests too, and an exercise of every chapter.
 UI_LOG := $(VENV)/ui-tests.log
 NB_LOG := $(VENV)/nbval.log
+ifdef FULL
+UNIT_SELECT :=
+UNIT_ENV :=
 UI_IN_TEST ?= UI_RUN=widgets UI_EXERCISES=all
+else
+UNIT_SELECT := -m "not slow"
+UNIT_ENV := HYPOTHESIS_PROFILE=$${HYPOTHESIS_PROFILE:-quick}
+UI_IN_TEST ?= UI_RUN=widgets
+endif
 test: $(TEST_STAMP)
 	@rm -f $(SEEDMAP_JSON) $(UI_LOG) $(NB_LOG)
-	@echo "notebooks (nbval) and browser tests (tests/ui) run in the background; their logs follow the unit tests"
+	@echo "$(if $(FULL),full tier (FULL=1): every test,quick tier: unit tests but the slow ones (make test FULL=1 runs them too)); notebooks (nbval) and browser tests (tests/ui) run in the background, their logs follow the unit tests"
 	@$(UI_IN_TEST) $(VPY) -m pytest -rs -p no:cacheprovider $(PYTEST_ARGS) tests/ui > $(UI_LOG) 2>&1 & ui=$$!; \
 	$(VPY) -m pytest -p no:cacheprovider $(NBVAL) $(PYTEST_ARGS) notebooks > $(NB_LOG) 2>&1 & nb=$$!; \
-	$(VPY) -m pytest -p no:cacheprovider --ignore=tests/ui --seedmap-json=$(SEEDMAP_JSON) $(PYTEST_ARGS) tests; main=$$?; \
+	$(UNIT_ENV) $(VPY) -m pytest -p no:cacheprovider --ignore=tests/ui --seedmap-json=$(SEEDMAP_JSON) $(UNIT_SELECT) $(PYTEST_ARGS) tests; main=$$?; \
 	wait $$nb; nbrc=$$?; wait $$ui; uirc=$$?; \
 	echo "============================== notebooks (nbval) =============================="; \
 	cat $(NB_LOG); \

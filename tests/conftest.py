@@ -10,16 +10,20 @@ summary line ``N of 137 seed equations checked`` is printed in the terminal summ
 Hypothesis
 ----------
 The property-based tests (``tests/test_properties.py``) take their settings from one profile,
-registered here: ``"ci"`` (the default, what ``make test`` and CI run) is **derandomized** -- the
-same examples on every run and machine, no example database -- with :data:`HYPOTHESIS_EXAMPLES`
-examples per property; ``HYPOTHESIS_PROFILE=explore`` draws fresh random examples (ten times as
+registered here: ``"ci"`` (the default, what ``make test FULL=1`` and CI run) is **derandomized** --
+the same examples on every run and machine, no example database -- with :data:`HYPOTHESIS_EXAMPLES`
+examples per property; ``"quick"`` (``make test``) the same with a quarter of them; ``HYPOTHESIS_PROFILE=explore`` draws fresh random examples (ten times as
 many) to hunt for new counterexamples locally.
 
-Slow tests
-----------
-``@pytest.mark.slow`` marks the long tests (so far the 50 random combinations per widget of
-``tests/test_widget_corners.py``; the 10^5-step long runs of issue 20 belong here too); CI runs them
-(``make test`` selects everything); ``-m "not slow"`` skips them locally.
+Slow tests: the two tiers
+-------------------------
+``make test`` runs the **quick tier**, ``-m "not slow"``: what a contributor runs before each commit,
+within minutes. ``make test FULL=1`` (what ``.ci/run`` calls) runs everything. A test is slow when it
+is marked ``@pytest.mark.slow`` in its file, or when it is listed here, in :data:`SLOW_TESTS` (the
+exhaustive sweeps over every widget and every figure, whose quick-tier share is a sample:
+:data:`QUICK_SAMPLE` parameters of each) -- one list, so that the tier policy is read in one place.
+A seed equation must stay checked in the quick tier too: a test listed here that carries a
+``seed_eq`` marker is an error at collection.
 """
 
 from __future__ import annotations
@@ -38,6 +42,9 @@ matplotlib.use("Agg")
 #: Examples per hypothesis property in the CI profile (the figure the closing note of issue 20 gives).
 HYPOTHESIS_EXAMPLES = 100
 settings.register_profile("ci", max_examples=HYPOTHESIS_EXAMPLES, derandomize=True, database=None,
+                          deadline=None, print_blob=True, suppress_health_check=[HealthCheck.too_slow])
+#: The quick tier (``make test``) runs a quarter of them, also derandomized; ``make test FULL=1`` all.
+settings.register_profile("quick", max_examples=HYPOTHESIS_EXAMPLES // 4, derandomize=True, database=None,
                           deadline=None, print_blob=True, suppress_health_check=[HealthCheck.too_slow])
 settings.register_profile("explore", max_examples=10 * HYPOTHESIS_EXAMPLES, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
@@ -60,7 +67,8 @@ def pytest_configure(config):
     config.addinivalue_line(
         "markers", "seed_eq(*labels): the test numerically checks the named seed equations")
     config.addinivalue_line(
-        "markers", "slow: a long test; CI runs it, -m 'not slow' skips it locally")
+        "markers", "slow: a long test (see SLOW_TESTS in tests/conftest.py); make test FULL=1 and CI run it, "
+                   "make test (-m 'not slow') skips it")
 
 
 def _labels(item) -> tuple[str, ...]:
@@ -70,7 +78,37 @@ def _labels(item) -> tuple[str, ...]:
     return tuple(labels)
 
 
+#: Test functions (by name) in the slow tier: ``{name: why}``. Measured with
+#: ``pytest --durations=0 tests`` (seconds of the whole parametrized set, one core, 2026-12-16).
+SLOW_TESTS = {
+    "test_pooled_redraw_is_pixel_identical_to_a_fresh_figure": "every widget drawn 8 times (122 s)",
+    "test_widget_at_random_combinations": "53 settings of every widget (92 s; marked in its file)",
+    "test_every_control_changes_readout_or_figure": "every control of every widget moved (32 s)",
+    "test_figures_are_readable_on_a_projector": "every figure of a chapter drawn and measured (91 s)",
+    "test_quick_benchmark_runs_and_writes_the_table": "the benchmark suite in a subprocess (26 s)",
+    "test_forgetting_try_this_interior_optimum_at_the_default_noise": "a sweep of 40 widget views (18 s)",
+    "test_covariance_symmetric_psd_over_1e5_steps": "10^5 filter steps per form (12 s)",
+}
+#: Parametrized slow tests keep this many parameters (the first, in collection order) in the quick tier.
+QUICK_SAMPLE = 2
+
+
+def _mark_slow_tier(items):
+    seen: dict[str, int] = {}
+    for item in items:
+        name = getattr(item, "originalname", item.name)
+        if name not in SLOW_TESTS or item.get_closest_marker("slow"):
+            continue
+        seen[name] = seen.get(name, 0) + 1
+        if not hasattr(item, "callspec") or seen[name] > QUICK_SAMPLE:
+            if item.get_closest_marker("seed_eq"):
+                raise pytest.UsageError(f"{item.nodeid}: checks seed equations, so it cannot be in the slow "
+                                        "tier (SLOW_TESTS in tests/conftest.py): the quick tier must check them too")
+            item.add_marker(pytest.mark.slow(reason=SLOW_TESTS[name]))
+
+
 def pytest_collection_modifyitems(config, items):
+    _mark_slow_tier(items)
     # A typo in a marker label is a test-suite bug: fail at collection, not silently.
     for item in items:
         labels = _labels(item)
