@@ -47,3 +47,26 @@ def test_side_by_side_prints_values_bounds_and_verdicts():
     assert side_by_side([("z", np.array([-0.0, 1e-17, 1.0]), np.zeros(3) + [0, 0, 1], 1e-12)]).splitlines()[1].count("[0, 0, 1]") == 2
     with pytest.raises(ValueError, match="shape"):
         side_by_side([("bad", np.zeros(2), np.zeros(3), 1e-12)])
+
+
+def test_kron_eigenvector_rank_sees_a_defective_factor():
+    A = np.array([[2.0, 1.0], [0.0, 3.0]])
+    B = np.array([[1.0, 2.0, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 5.0]])      # eigenvalue 1 twice, one eigenvector
+    assert np.linalg.matrix_rank(B - np.eye(3)) == 2
+    assert ch.kron_eigenvector_rank(A, B) == (4, 6)
+    assert ch.kron_eigenvector_rank(A, np.diag([1.0, 2.0, 5.0])) == (6, 6)
+    with pytest.raises(ValueError, match="square"):
+        ch.kron_eigenvector_rank(A, np.ones((2, 3)))
+
+
+def test_residual_growth_shows_the_kappa_squared_rows():
+    text = ch.residual_growth(conds=(1e4, 1e6))
+    rows = {line.split("  ")[0]: line for line in text.splitlines()[1:]}
+    growth = {k: float(v.split()[-1]) for k, v in rows.items()}
+    inv = next(v for k, v in growth.items() if k.startswith("(AB)^-1"))
+    det_t = next(v for k, v in growth.items() if k.startswith("|A| = |A^T|"))
+    assert inv > 1e3 > det_t                      # kappa^2 for (AB)^-1, far less for a single matrix
+    with pytest.raises(ValueError, match="keys"):
+        ch.residual_growth(keys=("nope",))
+    with pytest.raises(ValueError, match="conds"):
+        ch.residual_growth(conds=(1e4,))

@@ -327,3 +327,43 @@ EXERCISES = (
 
 #: The data of exercise A.2 (three matrices A, B, C).
 EXERCISE_MATRICES = tuple(_EX_M)
+
+
+def kron_eigenvector_rank(A, B, tol: float = 1e-8) -> tuple[int, int]:
+    """Rank of the matrix whose columns are the products ``v_i (x) w_j`` of eigenvectors of A and B.
+
+    ``numpy.linalg.eig`` returns one unit eigenvector per eigenvalue; for a defective matrix some of
+    them are parallel, so the products span fewer than ``m p`` dimensions.  Returns ``(rank, m p)``;
+    the rank is ``m p`` exactly when the products form an eigenbasis of ``A (x) B``.
+    """
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    if A.ndim != 2 or A.shape[0] != A.shape[1] or B.ndim != 2 or B.shape[0] != B.shape[1]:
+        raise ValueError(f"A, B: must be square matrices, got shapes {A.shape} and {B.shape}")
+    _, V = np.linalg.eig(A)
+    _, W = np.linalg.eig(B)
+    products = np.column_stack([np.kron(V[:, i], W[:, j]) for i in range(V.shape[1]) for j in range(W.shape[1])])
+    s = np.linalg.svd(products, compute_uv=False)
+    return int(np.sum(s > tol * s[0])), products.shape[1]
+
+
+def residual_growth(keys=("inverse_product", "det_kron", "det_transpose"), conds=(1e4, 1e6), *, n: int = 4,
+                    seed: int = 0) -> str:
+    """A table of the residuals of the identities ``keys`` at each condition number of ``conds``.
+
+    The last column is the growth factor from the first to the last condition number: about
+    ``(conds[-1] / conds[0])**2`` for an identity that inverts ``AB`` or ``A (x) B``.
+    """
+    if len(conds) < 2:
+        raise ValueError(f"conds: need at least two condition numbers, got {conds}")
+    tables = [{r.key: r for r in identity_table(n=n, seed=seed, cond=c)} for c in conds]
+    unknown = [k for k in keys if k not in tables[0]]
+    if unknown:
+        raise ValueError(f"keys: unknown identities {unknown}")
+    width = max(len(tables[0][k].statement) for k in keys)
+    head = f"{'identity':{width}s}  " + "  ".join(f"{f'cond {c:.0e}':>10s}" for c in conds) + "    growth"
+    lines = [head]
+    for k in keys:
+        res = [t[k].residual for t in tables]
+        growth = f"{res[-1] / res[0]:9.1e}" if res[0] > 0 and np.isfinite(res[-1]) else f"{'-':>9s}"
+        lines.append(f"{tables[0][k].statement:{width}s}  " + "  ".join(f"{r:10.1e}" for r in res) + "  " + growth)
+    return "\n".join(lines)
