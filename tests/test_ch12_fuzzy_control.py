@@ -41,9 +41,9 @@ def test_widget_defaults_and_redraw(capsys):
     assert c["defuzz method"].options == ("centroid", "bisector", "mom", "som", "lom")
     res = w.result
     assert isinstance(res, ViewResult)
-    assert res.readout.startswith("f=0.200 Hz, A=5.00, centroid: likelihood = 0.721")
+    assert res.readout.startswith("f=0.200 Hz, amp=5.00, centroid: likelihood = 0.721")
     c["defuzz method"].value = "mom"
-    assert w.result.readout.startswith("f=0.200 Hz, A=5.00, mom: likelihood = 0.784")
+    assert w.result.readout.startswith("f=0.200 Hz, amp=5.00, mom: likelihood = 0.784")
     c["frequency (Hz)"].value = 0.12
     assert "[0.30 0.70 0.00]" in w.result.readout
     c["freq fine_b"].value = 0.3           # b > c = 0.25: refused with a message
@@ -80,7 +80,7 @@ def test_vibration_widget_shows_firing_strengths_and_clipped_sets():
     titles = [ax.get_title() for ax in r.figure.axes]
     assert "rule firing strengths" in titles and any(t.startswith("clipped rule outputs") for t in titles)
     labels = [t.get_text() for t in r.figure.axes[2].texts]
-    assert "r7: A fine -> likely" in labels and "0.70" in labels
+    assert "r7: amp fine -> likely" in labels and "0.70" in labels
     plt.close("all")
 
 
@@ -105,3 +105,91 @@ def test_fuzzy_pd_cut_clipping_caps_u_and_the_gain_dips():
     fig = ch.pd_surface_figure(pd, Kp, 2.0, 1.2, n_grid=21)
     assert len(fig.axes) == 4                     # three panels and a colour bar
     plt.close("all")
+
+
+# ---------------------------------------------------------------- numbers behind the text (issue 23)
+
+import numpy as np
+import pytest
+
+from helpers import fuzzy_inference as fi
+from helpers import fuzzy_sets as fs
+
+
+def test_pd_split_runs_order_the_damping():
+    pd = fz.fuzzy_pd_fis()
+    kp, kd = fz.fuzzy_pd_linearization(pd, 2.0, 0.5, 1.2)
+    runs = ch.pd_split_runs(pd, 2.0, 1.2, kp, kd)
+    clipped, fuzzy_e = (fz.step_metrics(t, y)["overshoot_pct"] for t, y, _ in runs.values())
+    assert list(runs)[0] == "linear PD, P term clipped at 0.6 V"
+    assert clipped == pytest.approx(7.6, abs=0.05) and fuzzy_e == pytest.approx(4.9, abs=0.05)
+    # the tabulated error channel against the FIS evaluated at every step
+    exact = fz.simulate_loop(lambda e, de: 1.2 * pd.evalfis([float(np.clip(2.0 * e, -1, 1)), 0.0]) + kd * de, T=3.0)
+    t, y, _ = fz.simulate_loop(lambda e, de: float(np.interp(np.clip(2.0 * e, -1, 1), *_table(pd)) + kd * de), T=3.0)
+    assert np.max(np.abs(y - exact[1])) < 1e-6
+
+
+def _table(pd):
+    z = np.linspace(-1, 1, 2001)
+    return z, 1.2 * pd.evalfis(np.column_stack([z, np.zeros_like(z)]))
+
+
+def test_time_below_and_output_bounds():
+    t = np.arange(5.0)
+    assert ch.time_below(t, [0.0, 0.6, 0.6, 0.5, 0.6], 0.6) == 3.0
+    assert np.isnan(ch.time_below(t, [0.0, 0.1, 0.2, 0.3, 0.4], 0.6))
+    b = ch.pd_output_bounds(fz.fuzzy_pd_fis(), 1.2)
+    assert b["opposite"] == pytest.approx(0.6) and b["all"] == pytest.approx(b["corner"]) == pytest.approx(1.008)
+
+
+def test_centroid_sum_equals_trapezoid_when_zero_at_both_ends():
+    y = np.linspace(0, 1, 101)
+    a, b = ch.centroid_sum_and_trapezoid(y, np.minimum(fs.trimf(y, [0.1, 0.4, 0.9]), 0.7))
+    assert a == pytest.approx(b, abs=1e-14)
+    a, b = ch.centroid_sum_and_trapezoid(y, fs.gbellmf(y, [0.3, 5, 1.0]))      # nonzero at y = 1
+    assert abs(a - b) > 1e-3
+    with pytest.raises(ValueError):
+        ch.centroid_sum_and_trapezoid(y[:2], y[:2])
+
+
+def test_seed_spread_and_noise_free_table():
+    spread = ch.scratch_seed_spread(8)
+    assert set(spread) == {"slip (as printed)", "slip fixed"}
+    assert spread["slip fixed"].mean() > spread["slip (as printed)"].mean() + 0.04
+    nf = ch.scratch_noise_free()[ch.THIRD_CASE]
+    assert [round(nf[k], 3) for k in (("mom", "slip"), ("centroid", "slip"), ("mom", "slip fixed"),
+                                      ("centroid", "slip fixed"))] == [0.22, 0.31, 0.295, 0.372]
+
+
+@pytest.mark.parametrize("rule7, slip", [(False, True), (True, True), (True, False)])
+def test_program_fis_is_the_program(rule7, slip):
+    """The FIS of rules 1-6 (+ the slip as a rule, + rule 7) has the from-scratch program's surface."""
+    gaps = ch.program_fis_gap(11, rule7=rule7, slip=slip)
+    assert max(gaps.values()) < 1e-12, gaps
+    with pytest.raises(ValueError, match="unknown"):
+        ch.program_fis_gap(3, fix=True)
+
+
+@pytest.mark.slow
+def test_program_fis_gensurf_is_fig_12_9():
+    """On the notebook's 51-point grid, gensurf of the program's FIS is scratch_surface (both methods)."""
+    for m in ("centroid", "mom"):
+        Z_prog = fz.scratch_surface(51, 51, method=m)[2]
+        assert np.max(np.abs(fi.gensurf(ch.program_fis(defuzz_method=m), 51)[2] - Z_prog)) < 1e-12
+
+
+def test_surface_gap_causes():
+    gaps = ch.surface_gap_causes(51)
+    assert list(gaps.values()) == pytest.approx([0.1234, 0.0744, 0.0], abs=5e-4)
+
+
+def test_surface_and_complement_figures_on_a_projector():
+    from projector import projector_problems
+
+    surfaces = {"Fig. 12.9: from-scratch program, centroid": fi.gensurf(ch.program_fis(), 5),
+                "Fig. 12.9: from-scratch program, mom (as printed)": fi.gensurf(ch.program_fis(defuzz_method="mom"), 5),
+                "Fig. 12.10: gensurf(vd_fis), 7 rules": fi.gensurf(fz.vibration_fis(), 5)}
+    figs = {"surfaces": ch.surface_figure(surfaces, point=(0.2, 5.0)), "complements": ch.complement_figure()}
+    assert figs["surfaces"].get_figwidth() <= 10.0
+    problems = projector_problems(figs)
+    assert not problems, problems

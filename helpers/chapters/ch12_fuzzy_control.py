@@ -10,8 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import side_by_side  # noqa: F401  (the notebook prints its checks with ch.side_by_side)
 from ..exercises import Exercise, matrix_feedback, scalar_feedback
-from ..fuzzy_control import (AMP_MFS, AMP_RANGE, FREQ_MFS, FREQ_RANGE, detect_vibration_scratch, measured_torque,
+from ..fuzzy_control import (AMP_MFS, AMP_RANGE, FREQ_MFS, FREQ_RANGE, SEED_CASES, VIBRATION_RULES, detect_vibration_scratch,
+                             measured_torque, scratch_surface, simulate_loop,
                              target_function, ts_fit, ts_predict, ts_weights,
                              vibration_fis)
 from ..fuzzy_inference import DEFUZZ_METHODS, MamdaniFIS, gensurf, rule_to_text
@@ -96,15 +98,20 @@ def signal_figure(t, x, f, P1, peak):
 def surface_figure(surfaces: dict, *, point=None):
     """Figs. 12.9 / 12.10: likelihood surfaces as filled contour maps (one panel per entry)."""
     n = len(surfaces)
-    fig, axes = new_figure(1, n, figsize=(5.6 * n, 4.3))
-    axes = np.atleast_1d(axes)
+    ncols = min(n, 2)                        # at most two panels a row: <= 10 in wide, text >= 10 pt on a projector
+    nrows = -(-n // ncols)
+    fig, axes = new_figure(nrows, ncols, figsize=(5.0 * ncols, 4.0 * nrows), squeeze=False)
+    axes = axes.ravel()
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    axes = axes[:n]
     levels = np.linspace(0, 1, 21)
     cs = None
     for ax, (title, (F, A, Z)) in zip(axes, surfaces.items()):
         cs = ax.contourf(F, A, Z, levels=levels, cmap="viridis")
         ax.set_xlabel("oscillation frequency (Hz)")
         ax.set_ylabel("oscillation amplitude")
-        ax.set_title(title)
+        ax.set_title(title.replace(": ", ":\n", 1) if len(title) > 40 else title)
         if point is not None:
             ax.plot([point[0]], [point[1]], "r*", ms=14, mec="w")
     fig.colorbar(cs, ax=list(axes), label="vibration likelihood")
@@ -172,11 +179,11 @@ class VibrationData:
     cut: tuple                 #: (frequencies, likelihoods) at this amplitude
 
 
-_SHORT = {"torque_frequency": "f", "torque_amplitude": "A", "vibration_likelihood": ""}
+_SHORT = {"torque_frequency": "f", "torque_amplitude": "amp", "vibration_likelihood": ""}   # "A" names a fuzzy set in 12.1
 
 
 def rule_label(fis: MamdaniFIS, k: int) -> str:
-    """A short label of rule ``k`` for a chart: ``"r1: f fine & A fine -> very likely"``."""
+    """A short label of rule ``k`` for a chart: ``"r1: f fine & amp fine -> very likely"``."""
     text = rule_to_text(fis.rules[k], fis.inputs, fis.outputs)
     head, _, tail = text.partition(" then ")
     for long, short in _SHORT.items():
@@ -289,7 +296,7 @@ def vibration_view(method: str = "centroid", frequency: float = 0.2, amplitude: 
     data = VibrationData(fis, method, point, float(value), grades, y, fis.aggregate(point)[1], (F, A, Z), fired,
                          W, sets, (freqs, cut))
     g = [f"{v:.2f}" for v in grades]
-    readout = (f"f={point[0]:.3f} Hz, A={point[1]:.2f}, {method}: likelihood = {value:.3f} "
+    readout = (f"f={point[0]:.3f} Hz, amp={point[1]:.2f}, {method}: likelihood = {value:.3f} "
                f"(freq [low fine high] = [{' '.join(g[:3])}], amp [low fine] = "
                f"[{' '.join(g[3:])}]){'' if fired else '; no rule fired -> mid-range'}")
     return ViewResult(readout, vibration_figure(data), data)
@@ -369,7 +376,7 @@ def age_figure(A, B, age: float = 27.0):
 def complement_figure(lams=(-0.8, -0.5, 0.0, 2.0, 10.0), ws=(0.5, 1.0, 2.0, 5.0)):
     """The Sugeno and Yager complements for several parameters, against N(a) = a."""
     a = np.linspace(0, 1, 201)
-    fig, axes = new_figure(1, 2, figsize=(11.0, 3.8))
+    fig, axes = new_figure(1, 2, figsize=(11.0, 4.8))
     for lam in lams:
         axes[0].plot(a, complement(a, "sugeno", lam), lw=2, label=f"lambda = {lam:g}")
     for w in ws:
@@ -379,7 +386,7 @@ def complement_figure(lams=(-0.8, -0.5, 0.0, 2.0, 10.0), ws=(0.5, 1.0, 2.0, 5.0)
         ax.set_xlabel("grade a")
         ax.set_ylabel("N(a)")
         ax.set_title(t)
-        ax.legend()
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=3, fontsize=10)   # below the axes, off the curves
         ax.grid(alpha=0.3)
     return fig
 
@@ -428,7 +435,7 @@ def pd_surface_figure(pd, Kp_lin, Ke, Ku, n_grid: int = 41):
     axes[1].set_ylim(-1.5, 1.5)
     axes[1].legend(loc="upper left", fontsize=10)
     axes[2].plot(e, slope, lw=2, label="fuzzy PD: du/de")
-    axes[2].axhline(Kp_lin, color="tab:orange", ls="--", lw=2, label=f"linear PD: Kp = {Kp_lin:.2f}")
+    axes[2].axhline(Kp_lin, color="tab:orange", ls="--", lw=2, label=f"linear PD: $k_p$ = {Kp_lin:.2f}")
     axes[2].set_ylabel("local gain du/de (V/rad)")
     axes[2].set_title("the gain dips, then clipping sets it to 0")
     axes[2].set_ylim(0, 1.45 * Kp_lin)
@@ -554,3 +561,136 @@ EXERCISES = (
                "solution = (1 - a_) / (1 + 2.0 * a_)\n"
                "print(np.round(solution, 4).tolist())"),
 )
+
+
+# --- the numbers behind the text of 12.2.4 and 12.5.1 (issue 23) ---------------------------------
+
+def pd_split_runs(pd, Ke: float, Ku: float, kp: float, kd: float, *, num: int = 2001) -> dict:
+    """Two loops between the 0.6 V-limited linear PD and the fuzzy PD, which split its extra damping.
+
+    * ``linear PD, P term clipped at 0.6 V``: ``u = clip(kp e, +-u_edge) + kd de`` -- the clipping acts
+      on the error term only (as the fuzzy PD's input clipping does), the rate term is free;
+    * ``fuzzy error channel + linear D``: ``u = Ku FIS(clip(Ke e), 0) + kd de`` -- the FIS's error
+      channel (its clipping and the dip in its gain) with the linear rate term.
+
+    ``u_edge = Ku FIS(1, 0)`` is the fuzzy PD's output at the edge of the error universe (0.6 V for the
+    notebook's scalings).  The error channel is tabulated on ``num`` points of ``[-1, 1]`` in one batch
+    and interpolated linearly (the step response moves by < 1e-6 against evaluating the FIS at every
+    step, 30x slower).  Returns ``{name: (t, y, u)}`` of :func:`helpers.fuzzy_control.simulate_loop`.
+    """
+    z = np.linspace(-1.0, 1.0, num)
+    table = Ku * pd.evalfis(np.column_stack([z, np.zeros(num)]))
+    u_edge = float(table[-1])
+
+    def p_clipped(e, de):
+        return float(np.clip(kp * e, -u_edge, u_edge) + kd * de)
+
+    def fuzzy_error(e, de):
+        return float(np.interp(np.clip(Ke * e, -1.0, 1.0), z, table) + kd * de)
+
+    return {f"linear PD, P term clipped at {u_edge:.1f} V": simulate_loop(p_clipped),
+            "fuzzy error channel + linear D": simulate_loop(fuzzy_error)}
+
+
+def time_below(t, u, level: float, *, tol: float = 1e-9) -> float:
+    """The first time after ``u`` has reached ``level`` at which it is below it again (``nan`` if never)."""
+    t, u = np.asarray(t, dtype=float), np.asarray(u, dtype=float)
+    reached = np.flatnonzero(u >= level - tol)
+    if reached.size == 0:
+        return float("nan")
+    after = np.flatnonzero(u[reached[0]:] < level - tol)
+    return float(t[reached[0] + after[0]]) if after.size else float("nan")
+
+
+def pd_output_bounds(pd, Ku: float, n_grid: int = 81) -> dict:
+    """The largest ``|u| = Ku |FIS(z_e, z_d)|`` over the scaled-input square ``[-1, 1]^2``.
+
+    Returns ``opposite`` (where ``z_e z_d <= 0``: error and its rate of opposite signs), ``all`` (the
+    whole square) and ``corner`` (``Ku FIS(1, 1)``).
+    """
+    g = np.linspace(-1.0, 1.0, n_grid)
+    E, D = np.meshgrid(g, g)
+    U = np.abs(Ku * pd.evalfis(np.column_stack([E.ravel(), D.ravel()]))).reshape(E.shape)
+    return {"opposite": float(U[E * D <= 0].max()), "all": float(U.max()),
+            "corner": float(Ku * pd.evalfis([1.0, 1.0]))}
+
+
+def centroid_sum_and_trapezoid(y, mu) -> tuple[float, float]:
+    """MATLAB's sample-sum centroid ``sum mu y / sum mu`` and the centroid of the piecewise-linear
+    interpolant (scikit-fuzzy's integration) on an evenly spaced ``y``; equal when ``mu`` is 0 at both ends."""
+    y, mu = np.asarray(y, dtype=float), np.asarray(mu, dtype=float)
+    h = np.diff(y)
+    if y.shape != mu.shape or y.ndim != 1 or y.size < 3 or not np.allclose(h, h[0]):
+        raise ValueError("y, mu: need evenly spaced samples y and grades mu of the same length (>= 3)")
+    trap = lambda f: float(np.sum((f[1:] + f[:-1]) * h) / 2)
+    # integral of (y mu) for piecewise-linear mu: trapezoid of y mu plus the correction -h^2/6 sum(dmu)... exact form:
+    num = float(np.sum(h * (y[:-1] * (2 * mu[:-1] + mu[1:]) + y[1:] * (mu[:-1] + 2 * mu[1:])) / 6))
+    return float(np.sum(mu * y) / np.sum(mu)), num / trap(mu)
+
+
+THIRD_CASE = "0.4 Hz, amplitude 2"
+
+
+def scratch_seed_spread(n_seeds: int = 40, case: str = THIRD_CASE, method: str = "centroid") -> dict:
+    """The from-scratch program's likelihood for ``case`` over noise seeds ``0 .. n_seeds-1``, with the
+    slip of erratum 12-6 (as printed) and with it fixed: ``{label: array of n_seeds values}``."""
+    A1, f1, A2 = SEED_CASES[case]
+    xs = [measured_torque(A1, f1, A2, seed=s)[1] for s in range(n_seeds)]
+    return {label: np.array([detect_vibration_scratch(x, method=method, fix_slip=fix).likelihood for x in xs])
+            for label, fix in (("slip (as printed)", False), ("slip fixed", True))}
+
+
+def scratch_noise_free() -> dict:
+    """The program's likelihood for each seed signal without noise (the seed's third listing has no
+    ``normrnd``): ``{case: {(method, slip label): value}}`` for mom / centroid, slip / slip fixed."""
+    out = {}
+    for case, (A1, f1, A2) in SEED_CASES.items():
+        x = measured_torque(A1, f1, A2, noise_std=0.0)[1]
+        out[case] = {(m, s): detect_vibration_scratch(x, method=m, fix_slip=(s == "slip fixed")).likelihood
+                     for m in ("mom", "centroid") for s in ("slip", "slip fixed")}
+    return out
+
+
+#: The slip ``y(1) = max(y(2), min(low, low))`` of erratum 12-6 as a rule: "very unlikely" also takes
+#: the grade of rule 4 (frequency high and amplitude low).
+SLIP_RULE = "if torque_frequency is high and torque_amplitude is low then vibration_likelihood is very_unlikely"
+
+
+def program_fis(*, rule7: bool = False, slip: bool = True, defuzz_method: str = "centroid") -> MamdaniFIS:
+    """A FIS whose surface on the program's 0.01 grids is the from-scratch program's (Fig. 12.9).
+
+    Rules 1-6 of the seed, plus :data:`SLIP_RULE` if ``slip`` and rule 7 if ``rule7``.  With max
+    aggregation the slip is exactly one more rule; ``rule7=True, slip=False`` is ``vd_fis`` itself.
+    One batched ``gensurf`` of this FIS replaces the program's point-by-point loop
+    (:func:`program_fis_gap` compares the two).
+    """
+    rules = list(VIBRATION_RULES[:6]) + ([SLIP_RULE] if slip else []) + ([VIBRATION_RULES[6]] if rule7 else [])
+    return vibration_fis(rules=rules, defuzz_method=defuzz_method)
+
+
+def surface_gap_causes(n_grid: int = 51) -> dict:
+    """The largest ``|program - vd_fis|`` on an ``n_grid`` square grid as each difference is removed:
+    the program as printed (6 rules, slip), with rule 7 added, and with the slip fixed as well."""
+    Z = gensurf(vibration_fis(), n_grid)[2]
+    cases = {"6 rules, slip (the program)": dict(rule7=False, slip=True),
+             "rule 7 added, slip kept": dict(rule7=True, slip=True),
+             "rule 7 added, slip fixed": dict(rule7=True, slip=False)}
+    return {name: float(np.max(np.abs(gensurf(program_fis(**kw), n_grid)[2] - Z))) for name, kw in cases.items()}
+
+
+def program_fis_gap(n_grid: int = 11, methods=("centroid", "mom"), **kw) -> dict:
+    """The largest ``|program - program_fis|`` on an ``n_grid`` square grid, per defuzzification method.
+
+    The FIS is evaluated at the grid points rounded to the program's 0.01 lookup grids, as the program
+    sees them (``linspace`` can put a point 4e-17 off the grid, e.g. 0.30000000000000004, which is
+    enough to flip a tie between two maximizers under ``mom``).  ``kw``: ``rule7``, ``slip``.
+    """
+    rule7, slip = kw.pop("rule7", False), kw.pop("slip", True)
+    if kw:
+        raise ValueError(f"kw: unknown options {sorted(kw)}")
+    out = {}
+    for m in methods:
+        F, A, Z = scratch_surface(n_grid, n_grid, method=m, rule7=rule7, fix_slip=not slip)
+        X = np.column_stack([np.round(F.ravel(), 2), np.round(A.ravel(), 2)])
+        out[m] = float(np.max(np.abs(program_fis(rule7=rule7, slip=slip, defuzz_method=m).evalfis(X).reshape(Z.shape) - Z)))
+    return out
