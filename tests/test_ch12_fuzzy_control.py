@@ -183,13 +183,18 @@ def test_surface_gap_causes():
     assert list(gaps.values()) == pytest.approx([0.1234, 0.0744, 0.0], abs=5e-4)
 
 
-def test_surface_and_complement_figures_on_a_projector():
+def test_surface_complement_and_pd_figures_on_a_projector():
     from projector import projector_problems
 
     surfaces = {"Fig. 12.9: from-scratch program, centroid": fi.gensurf(ch.program_fis(), 5),
                 "Fig. 12.9: from-scratch program, mom (as printed)": fi.gensurf(ch.program_fis(defuzz_method="mom"), 5),
                 "Fig. 12.10: gensurf(vd_fis), 7 rules": fi.gensurf(fz.vibration_fis(), 5)}
-    figs = {"surfaces": ch.surface_figure(surfaces, point=(0.2, 5.0)), "complements": ch.complement_figure()}
+    pd = fz.fuzzy_pd_fis()
+    kp, kd = fz.fuzzy_pd_linearization(pd, 2.0, 0.5, 1.2)
+    runs = {"linear PD": fz.simulate_loop(lambda e, de: kp * e + kd * de, T=2.0),
+            "linear PD, |u| <= 0.6": fz.simulate_loop(lambda e, de: kp * e + kd * de, u_max=0.6, T=2.0)}
+    figs = {"surfaces": ch.surface_figure(surfaces, point=(0.2, 5.0)), "complements": ch.complement_figure(),
+            "pd surface": ch.pd_surface_figure(pd, kp, 2.0, 1.2, n_grid=5), "pd comparison": ch.pd_comparison_figure(runs)}
     assert figs["surfaces"].get_figwidth() <= 10.0
     problems = projector_problems(figs)
     assert not problems, problems

@@ -333,7 +333,7 @@ WIDGETS = (VIBRATION,)
 
 def pd_comparison_figure(results: dict):
     """Step responses and control signals of the compared controllers."""
-    fig, (a1, a2) = new_figure(1, 2, figsize=(12.0, 4.2))
+    fig, (a1, a2) = new_figure(1, 2, figsize=(11.0, 4.2))
     styles = ("-", "--", "-.", ":")
     for k, (name, (t, y, u)) in enumerate(results.items()):
         a1.plot(t, y, lw=2, ls=styles[k % 4], label=name)
@@ -416,7 +416,7 @@ def pd_surface_figure(pd, Kp_lin, Ke, Ku, n_grid: int = 41):
     of the scaled input), and its local gain du/de against the linear PD's."""
     E, DE, U = gensurf(pd, n_grid)
     e, u, slope = pd_cut(pd, Ke, Ku)
-    fig, axes = new_figure(1, 3, figsize=(13.0, 4.0))
+    fig, axes = new_figure(1, 3, figsize=(11.0, 4.3))
     cs = axes[0].contourf(E, DE, U, levels=21, cmap="coolwarm")
     fig.colorbar(cs, ax=axes[0], label="u / Ku (-)")
     axes[0].set_xlabel("scaled error Ke e (-)")
@@ -431,13 +431,13 @@ def pd_surface_figure(pd, Kp_lin, Ke, Ku, n_grid: int = 41):
     axes[1].plot(e, u, lw=2, label="fuzzy PD")
     axes[1].plot(e, np.clip(Kp_lin * e, -1, 1), "--", lw=2, label="linear PD, |u| <= 1")
     axes[1].set_ylabel("control u (V)")
-    axes[1].set_title(f"grey: |Ke e| > 1 is clipped, u = {Ku * 0.5:.2g} V")
+    axes[1].set_title(f"grey: |Ke e| > 1 is clipped,\nu = {Ku * 0.5:.2g} V")
     axes[1].set_ylim(-1.5, 1.5)
     axes[1].legend(loc="upper left", fontsize=10)
     axes[2].plot(e, slope, lw=2, label="fuzzy PD: du/de")
     axes[2].axhline(Kp_lin, color="tab:orange", ls="--", lw=2, label=f"linear PD: $k_p$ = {Kp_lin:.2f}")
     axes[2].set_ylabel("local gain du/de (V/rad)")
-    axes[2].set_title("the gain dips, then clipping sets it to 0")
+    axes[2].set_title("the gain dips,\nthen clipping sets it to 0")
     axes[2].set_ylim(0, 1.45 * Kp_lin)
     axes[2].legend(loc="upper center", fontsize=10, ncol=1)
     return fig
