@@ -172,9 +172,10 @@ IDENTITY = Widget(
               "section": Choice("section", ("all",) + SECTIONS), "cond": LogControl("condition number", 0, 8)},
     data_type=IdentityData,
     title="every identity on random matrices",
-    try_this="Raise the condition number from 10 to 1e6: the identities that invert or take determinants grow like "
-             "cond*eps and five of them cross their 1e-10 mark ((AB)^-1 = B^-1 A^-1: 2.4e-8), while transposes, traces "
-             "and Kronecker products stay at rounding level; at cond 10, n and the seed never make a bar fail.",
+    try_this="Raise the condition number from 10 to 1e6: the identities that invert a matrix M or take its determinant "
+             "grow like cond(M)*eps, which is up to cond^2 for M = AB or A(x)B, and five of them cross their 1e-10 mark "
+             "((AB)^-1 = B^-1 A^-1: 2.4e-8), while transposes, traces and Kronecker products stay at rounding level; "
+             "at cond 10, n and the seed never make a bar fail.",
     moves=({"n": 7, "seed": 42}, {"section": "A.2"}, {"n": 2, "section": "A.4"}, {"cond": 1e6}),
 )
 
