@@ -533,7 +533,7 @@ _LOG_TICKS = (1e-6, 1e-3, 1.0, 1e3)
 
 
 def regulation_figure(data: RegulationData):
-    """Position, velocity (constrained), input, and the active constraints with the QP cost.
+    """Position, velocity (constrained), input and its rate, and the active constraints with the QP cost.
 
     Kept cheap to draw (it is redrawn on every control release): one legend per panel, the log
     axis of the cost with four fixed labels and no minor ticks, markers as plain lines.
@@ -541,14 +541,13 @@ def regulation_figure(data: RegulationData):
     run = data.run
     fig, axes = fixed_figure(2, 3, figsize=(11.0, 6.8), left=0.08, right=0.99, bottom=0.085, top=0.93,
                              wspace=0.42, hspace=0.45)
-    (ax_p, ax_v, ax_u), (ax_a, ax_c, ax_x) = axes
-    ax_x.set_axis_off()
+    (ax_p, ax_v, ax_u), (ax_a, ax_c, ax_d) = axes
     T = run.steps
     t = _t(T + 1)
     g0, gl, _ = GUST
     k = min(data.show_step, T - 1) if T else 0
     tp = (k + np.arange(data.N + 1)) * H
-    for ax in (ax_p, ax_v, ax_u):
+    for ax in (ax_p, ax_v, ax_u, ax_d):
         ax.axvspan(g0 * H, (g0 + gl) * H, color="tab:orange", alpha=0.3)
         if run.stopped:
             ax.axvline(T * H, color="tab:red", lw=2)
@@ -558,7 +557,11 @@ def regulation_figure(data: RegulationData):
     ax_v.plot(t, run.x[:, 1], color="tab:blue", lw=2)
     ax_u.axhspan(data.u_max, 10, color="tab:red", alpha=0.12)
     ax_u.axhspan(-10, -data.u_max, color="tab:red", alpha=0.12)
+    ax_d.axhspan(data.du_max, 10, color="tab:red", alpha=0.12)
+    ax_d.axhspan(-10, -data.du_max, color="tab:red", alpha=0.12)
     if T:
+        du = np.diff(run.u[:, 0], prepend=0.0)                      # u(-1) = 0, as the MPC assumes
+        ax_d.step(t[:-1], du, where="post", color="tab:purple", lw=2)
         ax_p.plot(tp, run.pred_x[k, :, 0], "--", color="tab:green", lw=1.8, label=f"plan at k={k}")
         ax_v.plot(tp, run.pred_x[k, :, 1], "--", color="tab:green", lw=1.8)
         ax_u.step(t[:-1], run.u[:, 0], where="post", color="tab:purple", lw=2)
@@ -592,11 +595,14 @@ def regulation_figure(data: RegulationData):
     ax_c.yaxis.set_minor_locator(NullLocator())
     ax_c.set_ylabel("predicted cost V")
     ax_c.set_title("optimal cost V(x(k)) of each QP")
-    for ax in (ax_p, ax_v, ax_u, ax_a, ax_c):
+    ax_d.set_ylim(-1.3 * data.du_max, 1.3 * data.du_max)
+    ax_d.set_ylabel("rate Δu (N/step)")
+    ax_d.set_title("input rate; red: |Δu| > du_max")
+    for ax in (ax_p, ax_v, ax_u, ax_a, ax_c, ax_d):
         ax.set_xlim(0, STEPS * H)
         ax.set_xlabel("time t (s)")
         ax.grid(alpha=0.3)
-    fast_axes((ax_p, ax_v, ax_u, ax_a, ax_c))
+    fast_axes((ax_p, ax_v, ax_u, ax_a, ax_c, ax_d))
     return fig
 
 
