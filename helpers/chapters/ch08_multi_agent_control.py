@@ -41,7 +41,8 @@ def initial_states(n: int, seed: int = 0) -> np.ndarray:
 
 
 def draw_graph(ax, A, positions, *, values=None, directed: bool = False, node_size: float = 90,
-               labels: bool = False, cmap: str = "viridis", vmin=None, vmax=None, colors=None):
+               labels: bool = False, cmap: str = "viridis", vmin=None, vmax=None, colors=None,
+               edge_width: float = 1.0, label_size: float = 10):
     """Edges (arrows j -> i for ``a_ij > 0`` on a digraph: the direction information flows)
     and nodes, coloured by ``values`` (through ``cmap``) or given ``colors``.  One ``LineCollection``
     for the edges."""
@@ -56,13 +57,14 @@ def draw_graph(ax, A, positions, *, values=None, directed: bool = False, node_si
                         arrowprops=dict(arrowstyle="-|>", color="0.45", lw=1.2, shrinkA=7, shrinkB=7))
     else:
         i, j = np.nonzero(np.triu(A, 1))
-        ax.add_collection(LineCollection(np.stack([pos[i], pos[j]], axis=1), colors="0.6", lw=1.0, zorder=1))
+        ax.add_collection(LineCollection(np.stack([pos[i], pos[j]], axis=1), colors="0.6" if edge_width <= 1.0 else "0.35",
+                                         lw=edge_width, zorder=1))
     colour = (dict(c=list(colors)) if colors is not None else dict(c="tab:blue") if values is None
               else dict(c=values, cmap=cmap, vmin=vmin, vmax=vmax))
     sc = ax.scatter(pos[:, 0], pos[:, 1], s=node_size, edgecolors="k", linewidths=0.6, zorder=3, **colour)
     if labels:
         for k, p in enumerate(pos):
-            ax.text(p[0], p[1], str(k), ha="center", va="center", fontsize=10, color="w", zorder=4)
+            ax.text(p[0], p[1], str(k), ha="center", va="center", fontsize=label_size, color="w", zorder=4)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_axis_off()              # no ticks or spines to lay out and draw (the title stays)
     return sc
@@ -262,13 +264,14 @@ def switching_figure(As, x0, dwell: float, T: float):
     tr = cs.consensus_switching(As, x0, dwell, T)
     rho = cs.switching_contraction(As, dwell)
     period = dwell * len(As)
-    fig = new_figure(figsize=(11.0, 4.6))[0]
+    fig = new_figure(figsize=(11.0, 5.0))[0]
     fig.clear()
-    gs = fig.add_gridspec(len(As), 3, width_ratios=(0.8, 1.4, 1.4))
+    gs = fig.add_gridspec(len(As), 3, width_ratios=(1.15, 1.3, 1.3))
     for k, A in enumerate(As):
         ax = fig.add_subplot(gs[k, 0])
-        draw_graph(ax, A, pos, labels=True, node_size=200)
-        ax.set_title(f"graph {k + 1} (held {dwell:g} s)", fontsize=10)
+        draw_graph(ax, A, pos, labels=True, node_size=420, edge_width=3.0, label_size=12)
+        ax.margins(0.12, 0.3)                      # room for the end nodes' discs
+        ax.set_title(f"graph {k + 1} (held {dwell:g} s)", fontsize=12)
     a1 = fig.add_subplot(gs[:, 1])
     for k in range(n):
         a1.plot(tr.t, tr.x[:, k], color=COLORS[k % len(COLORS)], lw=1.2)
