@@ -30,7 +30,7 @@ from matplotlib.ticker import AutoLocator, MaxNLocator
 from PIL import Image
 
 #: Font sizes chosen to stay readable on a classroom projector.
-STYLE = {"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "legend.fontsize": 9}
+STYLE = {"font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11, "legend.fontsize": 10}
 
 #: rcParams in force while a widget figure is rendered: unhinted glyphs rasterize about 25%
 #: faster on text-heavy figures and look the same at these sizes (see ``render_png``).

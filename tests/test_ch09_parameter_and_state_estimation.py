@@ -160,13 +160,26 @@ def test_rls_as_kalman_scales_by_sigma2():
     assert np.allclose(th_rls, th_kf, atol=1e-10) and np.allclose(P_kf, 0.3 * P_rls, atol=1e-12)
 
 
-def test_figures_build():
-    figs = [ch.bayes_grid_figure(ch.bayes_grid_run()), ch.observer_figure(ch.observer_study()),
-            ch.one_update_figure(ch.one_update(20.0, n_samples=20000)), ch.resampling_figure(ch.resampling_study(n_draws=200)),
-            ch.degeneracy_figure(ch.degeneracy_study(200)), ch.smoother_figure(ch.smoother_run()),
-            ch.growth_figure(ch.growth_run())]
-    for f in figs:
+def test_figures_build_and_are_readable_on_a_projector():
+    """The notebook's figures (some on smaller studies) and the widgets' default views: labelled axes, text
+    >= 10 pt at display size, no legend over the data."""
+    from projector import projector_problems
+
+    figs = {"bayes grid": ch.bayes_grid_figure(ch.bayes_grid_run()), "observer": ch.observer_figure(ch.observer_study()),
+            "one update": ch.one_update_figure(ch.one_update(20.0, n_samples=20000)),
+            "resampling": ch.resampling_figure(ch.resampling_study(n_draws=200)),
+            "degeneracy": ch.degeneracy_figure(ch.degeneracy_study(200)), "smoother": ch.smoother_figure(ch.smoother_run()),
+            "growth": ch.growth_figure(ch.growth_run()), **{f"widget {W.name}": W.static() for W in ch.WIDGETS}}
+    for f in figs.values():
         assert f.axes and all(ax.get_ylabel() for ax in f.axes)
+    problems = projector_problems(figs)
+    assert not problems, problems
+
+
+def test_first_step_ess_backs_the_handful_of_particles():
+    """The claim of 9.3.2: at 1 deg a handful of the 3000 particles carries the weight after the first update."""
+    e1, e20 = ch.first_step_ess(1.0), ch.first_step_ess(20.0)
+    assert np.median(e1) < 15 < np.median(e20) < 3000 * 0.1 and e1.min() >= 1.0
 
 
 def test_band_constant_is_chi2_4():

@@ -71,7 +71,7 @@ def bayes_grid_run(N: int = 30, seed: int = 0, step: int = 6) -> BayesGridData:
 
 def bayes_grid_figure(d: BayesGridData):
     """One step of the Bayesian filter: prior, likelihood and posterior densities, with the KF's Gaussians."""
-    fig, (ax, ax2) = new_figure(1, 2, figsize=(12.0, 4.2), gridspec_kw={"width_ratios": [1.3, 1]})
+    fig, (ax, ax2) = new_figure(1, 2, figsize=(11.0, 4.2), gridspec_kw={"width_ratios": [1.3, 1]})
     j, grid = d.step - 1, d.grid.grid
     prior, post = d.grid.prior[j], d.grid.posterior[j]
     lik = np.exp(d.model.log_likelihood(d.ys[j], grid[None, :]))
@@ -84,13 +84,14 @@ def bayes_grid_figure(d: BayesGridData):
     ax.plot(grid, kp, color="black", lw=1, ls=":", label="KF prior / posterior (Gaussians)")
     ax.plot(grid, kq, color="black", lw=1, ls=":")
     ax.axvline(d.xs[j, 0], color="gray", lw=1)
+    ax.set_ylim(0.0, 1.75 * max(prior.max(), lik.max(), post.max(), kq.max()))   # the legend above the curves
     ax.text(d.xs[j, 0], ax.get_ylim()[1] * 0.02, " true $x_k$", color="gray", fontsize=10)
     lo, hi = d.kf.x[j, 0] - 6 * math.sqrt(d.kf.P_prior[j, 0, 0]), d.kf.x[j, 0] + 6 * math.sqrt(d.kf.P_prior[j, 0, 0])
     ax.set_xlim(lo, hi)
     ax.set_xlabel("state $x$")
     ax.set_ylabel("density")
     ax.set_title(f"step k = {d.step}: predict (Chapman-Kolmogorov), then update (Bayes)")
-    ax.legend(loc="upper left", fontsize=9)
+    ax.legend(loc="upper left", fontsize=10)
     k = np.arange(1, d.ys.shape[0] + 1)
     ax2.plot(k, d.grid.mean - d.kf.x[:, 0], "o-", ms=3, label="mean: grid - KF")
     ax2.plot(k, np.sqrt(d.grid.var) - np.sqrt(d.kf.P[:, 0, 0]), "s-", ms=3, label="std: grid - KF")
@@ -98,7 +99,7 @@ def bayes_grid_figure(d: BayesGridData):
     ax2.set_xlabel("step k")
     ax2.set_ylabel("difference (state units)")
     ax2.set_title("grid filter minus Kalman filter")
-    ax2.legend(fontsize=9)
+    ax2.legend(fontsize=10)
     return fig
 
 
@@ -144,7 +145,7 @@ def observer_study(q: float = 0.05, r: float = 1.0, N: int = 150, seed: int = 1)
 
 
 def observer_figure(s: ObserverStudy):
-    fig, (ax, ax2) = new_figure(1, 2, figsize=(12.0, 4.2))
+    fig, (ax, ax2) = new_figure(1, 2, figsize=(11.0, 4.2))
     ax.semilogy(s.radii, s.trace, color="tab:blue", lw=2, label="pole placement, double pole at radius ρ")
     ax.axhline(s.trace_kf, color="tab:red", ls="--", lw=1.5, label=f"steady-state KF: trace = {s.trace_kf:.3g}")
     rho_kf = float(np.max(np.abs(s.poles_kf)))
@@ -152,7 +153,7 @@ def observer_figure(s: ObserverStudy):
     ax.set_xlabel("observer pole radius ρ (|eigenvalues of A - LC|)")
     ax.set_ylabel(r"trace of steady-state error covariance (m$^2$, m$^2$/s$^2$)")
     ax.set_title("the KF is the observer of least error covariance")
-    ax.legend(fontsize=9, loc="upper center")
+    ax.legend(fontsize=10, loc="upper center")
     k = np.arange(s.xs.shape[0])
     for (name, e), c in zip(s.errors.items(), ("tab:orange", "tab:purple", "tab:red")):
         ax2.plot(k, e[:, 0], color=c, lw=1.2, label=name)
@@ -161,7 +162,7 @@ def observer_figure(s: ObserverStudy):
     ax2.set_xlabel("time step k")
     ax2.set_ylabel("position error (m)")
     ax2.set_title("one run from a 10 m initial error")
-    ax2.legend(fontsize=9, loc="upper right")
+    ax2.legend(fontsize=10, loc="upper right")
     _no_minor_ticks(fig.axes)
     return fig
 
@@ -256,7 +257,7 @@ def one_update_figure(u: OneUpdate):
     ax.set_xlabel("east position $p_x$ (m)")
     ax.set_ylabel("north position $p_y$ (m)")
     ax.set_title(f"one range-bearing update, bearing noise {u.sigma_b_deg:g}°, prior 80 m")
-    ax.legend(fontsize=8.5, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    ax.legend(fontsize=10, loc="center left", bbox_to_anchor=(1.01, 0.5))
     return fig
 
 
@@ -292,9 +293,21 @@ def tracking_monte_carlo(sigma_b_deg: float = 20.0, n_trials: int = 25, n_partic
     return TrackingMonteCarlo(sigma_b_deg, n_trials, n_particles, run, km.chi2_band(4, n_trials))
 
 
+def first_step_ess(sigma_b_deg: float, n_trials: int = 12, n_particles: int = 3000, seed: int = 0) -> np.ndarray:
+    """Effective sample size of the particle filter after its first measurement, per run, on the simulated
+    runs of :func:`tracking_monte_carlo` with the same ``seed`` (the same data; the filter's own draws differ)."""
+    model = ne.tracking_model("range-bearing", sigma_b_deg=sigma_b_deg, P0=TRACK_P0)
+    data_rng, filter_rng = np.random.default_rng(seed).spawn(2)
+    ess = np.empty(n_trials)
+    for t in range(n_trials):
+        _, ys, _ = ne.simulate_model(model, TRACK_STEPS, data_rng)
+        ess[t] = ne.particle_filter(model, ys[:1], n_particles, filter_rng).ess[0]
+    return ess
+
+
 def tracking_monte_carlo_figure(mcs):
     """ANEES per step for each filter and setting, with the 95 % band of a consistent filter."""
-    fig, axes = new_figure(1, len(mcs), figsize=(6.0 * len(mcs), 4.2), squeeze=False)
+    fig, axes = new_figure(1, len(mcs), figsize=(5.5 * len(mcs), 4.2), squeeze=False)
     colors = {"EKF": "tab:red", "IEKF": "tab:purple", "UKF": "tab:blue", "PF": "tab:green"}
     for ax, mc in zip(axes[0], mcs):
         k = np.arange(1, TRACK_STEPS + 1)
@@ -340,7 +353,7 @@ class ComparisonData:
 
 
 def comparison_figure(d: ComparisonData):
-    fig, (ax, ax2, ax3) = fixed_figure(1, 3, figsize=(15.0, 4.8), left=0.055, right=0.99, bottom=0.12, top=0.9,
+    fig, (ax, ax2, ax3) = fixed_figure(1, 3, figsize=(11.0, 4.8), left=0.055, right=0.99, bottom=0.12, top=0.9,
                                        wspace=0.3, width_ratios=[1.15, 1, 1])
     ax.plot(d.meas_xy[:, 0], d.meas_xy[:, 1], ".", color="tab:orange", ms=4, label="measurements")
     ax.plot(d.xs[:, 0], d.xs[:, 1], color="black", lw=2, label="truth")
@@ -360,7 +373,7 @@ def comparison_figure(d: ComparisonData):
     ax.set_xlabel("east $p_x$ (m)")
     ax.set_ylabel("north $p_y$ (m)")
     ax.set_title("track, estimate, 2σ every 8 steps")
-    ax.legend(fontsize=9, loc="lower left")
+    ax.legend(fontsize=10, loc="upper right")
     k = np.arange(1, TRACK_STEPS + 1)
     err = np.linalg.norm(d.xs[:, :2] - d.x[:, :2], axis=1)
     sd = np.sqrt(np.einsum("kii->k", d.P[:, :2, :2]))
@@ -370,7 +383,7 @@ def comparison_figure(d: ComparisonData):
     ax2.set_xlabel("time step k")
     ax2.set_ylabel("position error (m)")
     ax2.set_title(f"position RMSE {d.rmse:.1f} m")
-    ax2.legend(fontsize=9, loc="upper right")
+    ax2.legend(fontsize=10, loc="upper right")
     lo, hi = NEES_BAND_1
     ax3.fill_between(k, lo, hi, color="gray", alpha=0.3, label="95% interval of χ²(4)")
     ax3.semilogy(k, np.maximum(d.nees, 1e-3), "o-", color="tab:red", ms=3, lw=1, label="NEES")
@@ -378,7 +391,7 @@ def comparison_figure(d: ComparisonData):
     ax3.set_xlabel("time step k")
     ax3.set_ylabel("NEES (n = 4)")
     ax3.set_title(f"{d.n_outside} of {TRACK_STEPS} steps outside (expect ~2)")
-    ax3.legend(fontsize=9, loc="upper right")
+    ax3.legend(fontsize=10, loc="upper right")
     fast_axes((ax, ax2, ax3))
     _no_minor_ticks(ax3)
     return fig
@@ -500,11 +513,11 @@ def resampling_figure(s: ResamplingStudy):
     for i, m in enumerate(ne.RESAMPLING_METHODS):
         ax.bar(x + (i - 1.5) * width, s.exact[m], width, color=colors[m], label=f"{m} (exact)")
         ax.plot(x + (i - 1.5) * width, s.sampled[m], "k_", ms=9, mew=2, label="sample variance" if i == 0 else None)
-    ax.set_xticks(x, [f"{N * wi:.2f}" for wi in s.w], fontsize=9)
+    ax.set_xticks(x, [f"{N * wi:.2f}" for wi in s.w], fontsize=10)
     ax.set_xlabel("expected copies N w_i of each particle (N = 12)")
     ax.set_ylabel("variance of the number of copies")
     ax.set_title(f"resampling: every method is unbiased; the variances differ ({s.n_draws} draws)")
-    ax.legend(fontsize=9, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.2))
+    ax.legend(fontsize=10, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.2))
     return fig
 
 
@@ -537,7 +550,7 @@ def degeneracy_study(n_particles: int = 1000, seed: int = 2) -> DegeneracyStudy:
 
 
 def degeneracy_figure(d: DegeneracyStudy):
-    fig, (ax, ax2, ax3) = new_figure(1, 3, figsize=(15.0, 4.0))
+    fig, (ax, ax2, ax3) = new_figure(1, 3, figsize=(11.0, 4.0))
     k = np.arange(1, d.ess_sis.size + 1)
     ax.semilogy(k, d.ess_sis, color="tab:red", lw=2, label="no resampling (SIS)")
     ax.semilogy(k, d.ess_sir, color="tab:green", lw=2, label="resample when ESS < N/2")
@@ -545,14 +558,15 @@ def degeneracy_figure(d: DegeneracyStudy):
     ax.set_xlabel("time step k")
     ax.set_ylabel("effective sample size")
     ax.set_title(f"growth model, N = {d.n_particles}: weight degeneracy")
-    ax.legend(fontsize=9, loc="center right", bbox_to_anchor=(1.0, 0.33))
+    ax.set_ylim(0.5, 60 * d.n_particles)               # the legend above N, where no curve goes
+    ax.legend(fontsize=10, loc="upper right")
     k2 = np.arange(1, d.unique_plain.size + 1)
     ax2.semilogy(k2, d.unique_plain, color="tab:red", lw=2, label="resampling only")
     ax2.semilogy(k2, d.unique_rough, color="tab:green", lw=2, ls="--", label="with roughening γ = 0.2")
     ax2.set_xlabel("time step k")
     ax2.set_ylabel("distinct particle values")
     ax2.set_title("a constant (Q = 0): impoverishment")
-    ax2.legend(fontsize=9)
+    ax2.legend(fontsize=10)
     lo, hi = d.kf_mean - 4 * d.kf_sd, d.kf_mean + 4 * d.kf_sd
     for vals, c, ls, label in ((d.final_plain, "tab:red", "-", f"resampling only: {np.unique(d.final_plain).size} "
                                                               "distinct values"),
@@ -565,8 +579,10 @@ def degeneracy_figure(d: DegeneracyStudy):
     ax3.set_xlim(lo, hi)
     ax3.set_xlabel("value of the constant")
     ax3.set_ylabel("fraction of particles below")
-    ax3.set_title("the particles at k = 50 (distribution function)")
-    ax3.legend(fontsize=9, loc="lower right")
+    ax3.set_ylim(-0.03, 1.6)                       # the legend above the distribution functions
+    ax3.set_yticks(np.linspace(0.0, 1.0, 6))
+    ax3.set_title("particles at k = 50 (distribution fn.)")
+    ax3.legend(fontsize=10, loc="upper left")
     _no_minor_ticks(fig.axes)
     return fig
 
@@ -609,7 +625,7 @@ def convergence_figure(c: Convergence):
     ax.set_xlabel("number of particles N")
     ax.set_ylabel("RMS error relative to the KF")
     ax.set_title("linear-Gaussian model: the PF converges to the KF")
-    ax.legend(fontsize=9)
+    ax.legend(fontsize=10)
     _no_minor_ticks(fig.axes)
     return fig
 
@@ -644,7 +660,7 @@ def growth_run(seed: int = GROWTH_SEED, n_particles: int = 1000) -> GrowthRun:
 
 
 def growth_figure(r: GrowthRun):
-    fig, (ax, ax2) = new_figure(2, 1, figsize=(12.0, 7.6), sharex=True)
+    fig, (ax, ax2) = new_figure(2, 1, figsize=(11.0, 7.6), sharex=True)
     k = np.arange(1, r.xs.shape[0] + 1)
     dens = np.sqrt(r.grid.posterior.T)       # square root: both modes visible
     ax.imshow(dens, origin="lower", aspect="auto", cmap="Greys",
@@ -653,7 +669,7 @@ def growth_figure(r: GrowthRun):
     ax.set_ylabel("state x")
     ax.set_ylim(-30, 30)
     ax.set_title("exact filtering density (grid, shaded) and the true state: often two modes, ±|x|")
-    ax.legend(fontsize=9, loc="upper right")
+    ax.legend(fontsize=10, loc="upper right")
     colors = {"EKF": "tab:red", "UKF": "tab:blue", "exact posterior mean (grid)": "black"}
     ax2.plot(k, r.xs[:, 0], "o", color="gold", mec="black", ms=5, label="true state")
     for name, v in r.estimates.items():
@@ -663,7 +679,7 @@ def growth_figure(r: GrowthRun):
     ax2.set_ylabel("state x")
     ax2.set_ylim(-30, 30)
     ax2.set_title("estimates (posterior means)")
-    ax2.legend(fontsize=9, loc="upper center", ncol=3, bbox_to_anchor=(0.5, -0.18))
+    ax2.legend(fontsize=10, loc="upper center", ncol=3, bbox_to_anchor=(0.5, -0.18))
     return fig
 
 
@@ -708,7 +724,7 @@ def particle_count_figure(p: ParticleCountStudy):
     ax.set_xlabel("number of particles N")
     ax.set_ylabel("RMSE over 50 steps (median of 6 runs)")
     ax.set_title("growth model: how many particles are needed")
-    ax.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=3, frameon=False)
+    ax.legend(fontsize=10, loc="upper center", bbox_to_anchor=(0.5, -0.15), ncol=3, frameon=False)
     _no_minor_ticks(fig.axes)
     return fig
 
@@ -740,7 +756,7 @@ class OneStepData:
 
 
 def one_step_figure(d: OneStepData):
-    fig, axes = fixed_figure(1, 3, figsize=(15.0, 4.5), left=0.05, right=0.99, bottom=0.13, top=0.9, wspace=0.25)
+    fig, axes = fixed_figure(1, 3, figsize=(11.0, 4.5), left=0.065, right=0.99, bottom=0.13, top=0.9, wspace=0.3)
     grid = GROWTH_GRID
     lo_hi = (-30.0, 30.0)
     bins = np.linspace(lo_hi[0], lo_hi[1], 121)
@@ -751,10 +767,11 @@ def one_step_figure(d: OneStepData):
     lik = d.likelihood / max(float(d.likelihood.max()), 1e-300) * float(d.exact_prior.max())
     ax.plot(grid, lik, color="tab:orange", lw=1.5, ls="--", label=f"likelihood of y = {d.y:.2f} (scaled)")
     ax.set_xlim(*lo_hi)
+    ax.set_ylim(0.0, 1.8 * max(float(d.exact_prior.max()), float(np.histogram(d.prior, bins=bins, density=True)[0].max())))
     ax.set_xlabel("state x")
     ax.set_ylabel("density")
-    ax.set_title(f"step k = {d.step}: {d.n_particles} particles drawn from the prior")
-    ax.legend(fontsize=9, loc="upper left")
+    ax.set_title(f"k = {d.step}: {d.n_particles} prior particles")
+    ax.legend(fontsize=10, loc="upper left")
     ax = axes[1]
     show = slice(None, None, max(1, d.n_particles // 2000))       # at most 2000 lines (drawing time)
     xs_, ws_ = d.prior[show], d.weights[show] * d.n_particles
@@ -765,7 +782,7 @@ def one_step_figure(d: OneStepData):
     ax.set_ylim(0, float(np.max(d.weights * d.n_particles)) * 1.1)
     ax.set_xlabel("state x")
     ax.set_ylabel("normalized weight x N")
-    ax.set_title(f"weights: ESS = {d.ess:.0f} ({100 * d.ess / d.n_particles:.0f} % of N)")
+    ax.set_title(f"weights: ESS {d.ess:.0f} ({100 * d.ess / d.n_particles:.0f} % of N)")
     ax = axes[2]
     ax.stairs(np.histogram(d.resampled, bins=bins, density=True)[0], bins, fill=True, color="tab:green", alpha=0.5,
               label=f"resampled ({d.method})")
@@ -773,10 +790,12 @@ def one_step_figure(d: OneStepData):
     ax.axvline(d.exact_mean, color="black", ls=":", lw=1.5, label=f"exact mean {d.exact_mean:.2f}")
     ax.axvline(d.pf_mean, color="tab:green", ls="--", lw=1.5, label=f"weighted PF mean {d.pf_mean:.2f}")
     ax.set_xlim(*lo_hi)
+    post_hist = np.histogram(d.resampled, bins=bins, density=True)[0]
+    ax.set_ylim(0.0, 1.8 * max(float(d.exact_post.max()), float(post_hist.max())))
     ax.set_xlabel("state x")
     ax.set_ylabel("density")
-    ax.set_title(f"{d.distinct} distinct after resampling; {100 * d.share_negative:.0f} % at x < 0")
-    ax.legend(fontsize=9, loc="upper left")
+    ax.set_title(f"resampled: {d.distinct} distinct, {100 * d.share_negative:.0f} % at x < 0")
+    ax.legend(fontsize=10, loc="upper left")
     fast_axes(axes)
     return fig
 
@@ -872,7 +891,7 @@ def smoother_run(N: int = 60, seed: int = 4) -> SmootherRun:
 
 
 def smoother_figure(s: SmootherRun):
-    fig, axes = new_figure(1, 2, figsize=(12.5, 4.2))
+    fig, axes = new_figure(1, 2, figsize=(11.0, 4.2))
     k = np.arange(s.xs.shape[0])
     for ax, i, unit, name in zip(axes, (0, 1), ("m", "m/s"), ("position", "velocity")):
         for x, P, c, label in ((s.kf.x, s.kf.P, "tab:blue", "filter"), (s.rts.x, s.rts.P, "tab:green", "RTS smoother")):
@@ -884,7 +903,7 @@ def smoother_figure(s: SmootherRun):
         ax.set_xlabel("time step k")
         ax.set_ylabel(f"{name} error ({unit})")
         ax.set_title(f"{name}: error and ±2σ")
-        ax.legend(fontsize=9, loc="upper right")
+        ax.legend(fontsize=10, loc="upper right")
     return fig
 
 
@@ -982,10 +1001,10 @@ def ml_study(n_trials: int = 200, seed: int = 0) -> MLStudy:
 
 
 def ml_figure(s: MLStudy):
-    fig, (ax, ax2) = new_figure(1, 2, figsize=(12.5, 4.6))
+    fig, (ax, ax2) = new_figure(1, 2, figsize=(11.0, 4.6))
     levels = s.surface.max() - np.array([20, 10, 6, 3, 1, 0.3])[::-1][::-1]
     cs = ax.contour(s.q_grid, s.r_grid, s.surface, levels=np.sort(levels), colors="tab:blue", linewidths=1)
-    ax.clabel(cs, fmt=lambda v: f"{v - s.surface.max():.1f}", fontsize=8)
+    ax.clabel(cs, fmt=lambda v: f"{v - s.surface.max():.1f}", fontsize=10)
     ax.plot([LL_Q], [LL_R], "*", color="gold", mec="black", ms=15, label="true (q, r)")
     ax.plot([s.ml.theta[0]], [s.ml.theta[1]], "x", color="tab:red", ms=11, mew=2.5, label="ML estimate")
     e = _ellipse(s.ml.theta, s.crb)
@@ -993,17 +1012,18 @@ def ml_figure(s: MLStudy):
     ax.set_xlabel("process noise variance q")
     ax.set_ylabel("measurement noise variance r")
     ax.set_title(f"KF log-likelihood minus its maximum (M = {ML_N} samples)")
-    ax.legend(fontsize=9, loc="upper right")
+    ax.legend(fontsize=10, loc="upper right")
     sd = math.sqrt(s.crb_r)
-    ax2.hist(s.r_hat, bins=20, density=True, color="tab:blue", alpha=0.5,
-             label=f"ML estimates of r ({s.r_hat.size} runs)")
+    heights = ax2.hist(s.r_hat, bins=20, density=True, color="tab:blue", alpha=0.5,
+                       label=f"ML estimates of r ({s.r_hat.size} runs)")[0]
     t = np.linspace(LL_R - 4 * sd, LL_R + 4 * sd, 200)
     ax2.plot(t, scipy.stats.norm.pdf(t, LL_R, sd), color="black", lw=2, label=f"N(r, CRB), sd {sd:.3f}")
     ax2.axvspan(LL_R - 2 * sd, LL_R + 2 * sd, color="gray", alpha=0.15, label="r ± 2 sqrt(CRB)")
+    ax2.set_ylim(0.0, 1.5 * max(float(heights.max()), 1.0 / (sd * math.sqrt(2 * math.pi))))   # room for the legend
     ax2.set_xlabel("estimate of r")
     ax2.set_ylabel("density")
     ax2.set_title(f"q known, M = {LL_N} samples: spread of the ML estimate")
-    ax2.legend(fontsize=9, loc="upper right")
+    ax2.legend(fontsize=10, loc="upper right")
     return fig
 
 
@@ -1068,7 +1088,7 @@ def joint_coverage(n_runs: int = 20, steps=(100, 300, 600)) -> np.ndarray:
 
 
 def joint_figure(j: JointRun):
-    fig, axes = new_figure(1, 2, figsize=(12.5, 4.4))
+    fig, axes = new_figure(1, 2, figsize=(11.0, 4.4))
     k = np.arange(1, j.ys.shape[0] + 1)
     for ax, i, name in zip(axes, (1, 2), ("a", "b")):
         for res, c in ((j.ekf, "tab:red"), (j.ukf, "tab:blue")):
@@ -1083,7 +1103,7 @@ def joint_figure(j: JointRun):
         ax.set_xlabel("time step k (log scale)")
         ax.set_ylabel(f"estimate of {name}")
         ax.set_title(f"parameter {name}: estimate ±2σ")
-        ax.legend(fontsize=8.5, loc="lower right")
+        ax.legend(fontsize=10, loc="lower right")
     _no_minor_ticks(fig.axes)
     return fig
 
@@ -1202,17 +1222,18 @@ EXERCISES = (
         checker=lambda a: matrix_feedback(
             a, _jacobian_solution(), rtol=1e-6, what="H",
             known=[(np.array([[0.6, 0.8, 0, 0], [-400 / 500, 300 / 500, 0, 0]]),
-                    "the bearing row is missing a factor 1/r: d atan2(p_y, p_x)/dp = [-p_y, p_x]/r^2"),
+                    "the bearing row is missing a factor 1/d, d = sqrt(p_x^2 + p_y^2) the range: "
+                    "∂ atan2(p_y, p_x)/∂(p_x, p_y) = [-p_y, p_x]/d^2"),
                    (np.array([[0.6, 0.8, 0, 0], [400 / 500**2, -300 / 500**2, 0, 0]]),
                     "the bearing row has the wrong sign: the bearing grows with p_y and falls with p_x "
                     "(in the first quadrant)")]),
         solution=_jacobian_solution, expects="a 2 x 4 matrix",
         worked="x_ = np.array([300.0, 400.0, -2.0, 4.0])\n"
-               "r2 = x_[0]**2 + x_[1]**2\n"
-               "solution = np.array([[x_[0] / np.sqrt(r2), x_[1] / np.sqrt(r2), 0, 0], [-x_[1] / r2, x_[0] / r2, 0, 0]])\n"
+               "d2 = x_[0]**2 + x_[1]**2                        # squared range d^2 (r is the noise variance)\n"
+               "solution = np.array([[x_[0] / np.sqrt(d2), x_[1] / np.sqrt(d2), 0, 0], [-x_[1] / d2, x_[0] / d2, 0, 0]])\n"
                "h_ = lambda z: np.array([np.hypot(z[0], z[1]), np.arctan2(z[1], z[0])])\n"
                "print('H by central differences, to 6 decimals:', (np.round(numdiff.jacobian(h_, x_), 6) + 0.0).tolist())",
-        wrong=((np.array([[0.6, 0.8, 0, 0], [-0.8, 0.6, 0, 0]]), "factor 1/r"),
+        wrong=((np.array([[0.6, 0.8, 0, 0], [-0.8, 0.6, 0, 0]]), "factor 1/d"),
                (np.array([[0.6, 0.8, 0, 0], [400 / 500**2, -300 / 500**2, 0, 0]]), "wrong sign"),
                (np.zeros((4, 2)), "transposed"))),
     Exercise(
