@@ -107,8 +107,15 @@ def test_run_filter_refuses_unknown_names():
         ch.manoeuvre_view(filter="UKF")
 
 
-def test_static_figures_build():
+def test_static_figures_build_and_are_readable_on_a_projector():
+    """Static figures and the widgets' default views: labelled axes, text >= 10 pt at display size, no legend
+    over the data."""
+    from projector import projector_problems
+
     sc = ch.turn_scenario()
-    for fig in (ch.manoeuvre_symptom_figure(sc), ch.mode_probability_figure(sc),
-                ch.nis_rules_figure(sc, ch.band_rule_study()), ch.labbe_figure(ch.labbe_imm_run())):
+    figs = {"symptom": ch.manoeuvre_symptom_figure(sc), "mode probability": ch.mode_probability_figure(sc),
+            "NIS rules": ch.nis_rules_figure(sc, ch.band_rule_study()), "Labbe": ch.labbe_figure(ch.labbe_imm_run())}
+    for fig in figs.values():
         assert isinstance(fig, Figure) and all(ax.get_xlabel() and ax.get_ylabel() for ax in fig.axes[:2])
+    problems = projector_problems({**figs, **{f"widget {W.name}": W.static() for W in ch.WIDGETS}})
+    assert not problems, problems

@@ -154,7 +154,7 @@ def symptoms_figure(rows):
         ax.set_xlabel("lag l (steps)")
     for ax in axes[:, 0]:
         ax.set_ylabel(r"autocorrelation $\hat\rho_l$")
-    axes[0, 0].legend(loc="upper right", fontsize=9)
+    axes[0, 0].legend(loc="upper right", fontsize=10)
     return fig
 
 
@@ -244,8 +244,8 @@ def manoeuvre_symptom_figure(sc: Scenario):
     a2.axhline(scipy.stats.chi2.ppf(0.99, 2), color="tab:red", ls="--", label="99 % point of $\\chi^2_2$")
     a2.set_ylabel("NIS")
     a2.set_title("its NIS: the manoeuvre stands out")
-    a2.legend(loc="upper right", fontsize=9)
-    a1.legend(loc="upper right", fontsize=9)
+    a2.legend(loc="upper right", fontsize=10)
+    a1.legend(loc="upper right", fontsize=10)
     return fig
 
 
@@ -290,14 +290,14 @@ def band_rule_study(seed: int = 0, N: int = 1000, skip: int = 20, lam: float = 0
 def nis_rules_figure(sc: Scenario, band: BandStudy):
     """Left: the scale rule's factor on Q during the turn. Right: the band rule's level and fading NIS sum."""
     run = run_filter("adaptive Q", sc)
-    fig, (a1, a2) = new_figure(1, 2, figsize=(11.5, 3.9))
+    fig, (a1, a2) = new_figure(1, 2, figsize=(11.0, 3.9))
     t = np.arange(sc.truth.shape[0])
     a1.axvspan(*sc.turn, color="gold", alpha=0.3, label="turn")
     a1.semilogy(t, run.signal[0], color=COLORS["adaptive Q"], drawstyle="steps-post", label="factor on Q")
     a1.set_xlabel("time (s)")
     a1.set_ylabel(r"$\varphi_k$ (factor on Q)")
     a1.set_title("scale rule on the manoeuvring target")
-    a1.legend(loc="upper right", fontsize=9)
+    a1.legend(loc="upper right", fontsize=10)
     k = np.arange(band.ebar.size)
     a2.plot(k, band.ebar, color="black", lw=0.8, label=r"fading NIS sum $\bar\varepsilon_k$")
     a2.axhspan(*band.band, color="gray", alpha=0.3, label="99 % band (consistent)")
@@ -311,7 +311,7 @@ def nis_rules_figure(sc: Scenario, band: BandStudy):
     a2.set_title("band rule, Q 100x too small")
     h1, l1 = a2.get_legend_handles_labels()
     h2, l2 = b2.get_legend_handles_labels()
-    a2.legend(h1 + h2, l1 + l2, loc="upper right", fontsize=9)
+    a2.legend(h1 + h2, l1 + l2, loc="upper right", fontsize=10)
     return fig
 
 
@@ -363,7 +363,7 @@ def benchmark_figure(bm: Benchmark):
     ax.set_ylabel("RMS position error (m)")
     ax.set_title(f"Manoeuvring target, {bm.n_runs} Monte-Carlo runs")
     ax.set_ylim(0.8, 300)
-    ax.legend(loc="upper right", ncol=3, fontsize=9)
+    ax.legend(loc="upper right", ncol=3, fontsize=10)
     return fig
 
 
@@ -426,7 +426,7 @@ def mode_probability_figure(sc: Scenario):
     runs = {"MMAE": ae.mmae_filter(sc.ys[0], x0, P0_TRACK, modes, [0.9, 0.1]),
             "MMAE, floor 1e-3": ae.mmae_filter(sc.ys[0], x0, P0_TRACK, modes, [0.9, 0.1], floor=1e-3),
             f"IMM, p = {P_SWITCH:g}": ae.imm_filter(sc.ys[0], x0, P0_TRACK, modes, transition(P_SWITCH), [0.9, 0.1])}
-    fig, (a1, a2) = new_figure(1, 2, figsize=(11.5, 3.9))
+    fig, (a1, a2) = new_figure(1, 2, figsize=(11.0, 4.3))
     t = np.arange(sc.truth.shape[0])
     for ax in (a1, a2):
         ax.axvspan(*sc.turn, color="gold", alpha=0.3)
@@ -437,7 +437,7 @@ def mode_probability_figure(sc: Scenario):
     a1.set_ylabel("P(straight model)")
     a1.set_ylim(-0.03, 1.03)
     a1.set_title("mode probability (turn shaded)")
-    a1.legend(loc="center right", fontsize=9)
+    fig.legend(*a1.get_legend_handles_labels(), loc="outside lower center", ncol=3, fontsize=10, frameon=False)
     a2.set_ylabel("position error (m)")
     a2.set_title("combined estimate")
     a2.set_ylim(0.1, 50)
@@ -466,7 +466,7 @@ def labbe_imm_run(seed: int = 7) -> LabbeRun:
 
 def labbe_figure(lr: LabbeRun):
     """Mode probabilities and position error of the 600-s run; the acceleration starts at 400 s."""
-    fig, (a1, a2) = new_figure(1, 2, figsize=(11.5, 3.9))
+    fig, (a1, a2) = new_figure(1, 2, figsize=(11.0, 3.9))
     t = np.arange(lr.truth.shape[0])
     for ax in (a1, a2):
         ax.axvspan(400, 600, color="gold", alpha=0.3)
@@ -476,7 +476,7 @@ def labbe_figure(lr: LabbeRun):
     a1.set_ylabel("mode probability")
     a1.set_ylim(-0.03, 1.25)
     a1.set_title("Labbe's 600-s target (acceleration from 400 s)")
-    a1.legend(loc="upper left", ncol=2, fontsize=9)
+    a1.legend(loc="upper left", ncol=2, fontsize=10)
     a2.plot(t, np.hypot(*(lr.run.x[:, [0, 3]] - lr.truth[:, [0, 3]]).T), color="black", lw=0.8)
     a2.set_ylabel("position error (m)")
     a2.set_title("IMM estimate (r = 1 m$^2$ per axis)")
@@ -549,7 +549,7 @@ def mehra_convergence_figure(mc: MehraConvergence):
         ax.loglog(mc.Ns, rms[-1, 0] * np.sqrt(mc.Ns[0] / mc.Ns), "k:", label=r"$\propto 1/\sqrt{N}$")
         ax.set_xlabel("data length N (steps)")
         ax.set_title(f"Mehra's estimate of {what}: {mc.trials} runs per N")
-        ax.legend(loc="lower left", fontsize=9)
+        ax.legend(loc="lower left" if what == "q" else "upper right", fontsize=10)   # where the curves are not
     axes[0].set_ylabel("relative RMS error")
     return fig
 
@@ -668,7 +668,7 @@ def estimator_comparison(seed: int = 1, N: int = 2000, W: int = 200):
 
 def estimator_comparison_figure(results):
     """Rows: q and r; columns: what is estimated; one line per method; truth dashed."""
-    fig, axes = new_figure(2, 3, figsize=(12.5, 6.4), sharex=True)
+    fig, axes = new_figure(2, 3, figsize=(11.0, 6.4), sharex=True)
     colors = {"Mehra": "tab:red", "covariance matching": "tab:blue", "Sage-Husa": "tab:green"}
     for j, est in enumerate(ESTIMATES):
         for i, (what, true) in enumerate((("q", Q_TRUE), ("r", R_TRUE))):
@@ -747,7 +747,7 @@ class ManoeuvreData:
 
 def manoeuvre_figure(d: ManoeuvreData):
     """Track, position error with the filter's 2-sigma, and its diagnostic signal."""
-    fig, (a1, a2, a3) = fixed_figure(1, 3, figsize=(13.0, 4.3), left=0.06, right=0.99, bottom=0.14, top=0.85,
+    fig, (a1, a2, a3) = fixed_figure(1, 3, figsize=(11.0, 4.3), left=0.06, right=0.99, bottom=0.14, top=0.85,
                                      wspace=0.3)
     k0, k1 = d.turn
     a1.plot(d.ys[::3, 0] / 1e3, d.ys[::3, 1] / 1e3, ".", color="gray", ms=3, label="measurements")
@@ -757,7 +757,7 @@ def manoeuvre_figure(d: ManoeuvreData):
     a1.set_xlabel("x (km)")
     a1.set_ylabel("y (km)")
     a1.set_title("track")
-    a1.legend(loc="upper left", fontsize=9)
+    a1.legend(loc="upper left", fontsize=10)
     t = np.arange(d.truth.shape[0])
     for ax in (a2, a3):
         ax.axvspan(k0, k1, color="gold", alpha=0.3)
@@ -767,7 +767,7 @@ def manoeuvre_figure(d: ManoeuvreData):
     a2.set_ylim(0, max(30.0, 1.1 * float(d.err.max())))
     a2.set_ylabel("position error (m)")
     a2.set_title(f"peak {d.metrics.peak_turn:.1f} m in the turn")
-    a2.legend(loc="upper right", fontsize=9)
+    a2.legend(loc="upper right", fontsize=10)
     if d.filter == "IMM":
         a3.plot(t, d.signal, color=COLORS["IMM"])
         a3.set_ylim(-0.03, 1.03)
