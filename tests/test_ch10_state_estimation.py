@@ -140,3 +140,18 @@ def test_ut_try_this_holds_at_the_defaults():
     assert np.isclose(err(base), 1.9e-4, rtol=0.05) and np.isclose(err(k1), 2.6e-6, rtol=0.05)
     assert ch.UT.render(alpha=1e-3).data.Wm[0] < -9e5
     assert ch.UT.render(kappa=-2.0).readout.startswith("refused:")
+
+
+def test_figures_are_readable_on_a_projector():
+    """The notebook's figures (the WLS cloud on fewer trials) and the widgets' default views: text >= 10 pt at
+    display size, no legend over the data."""
+    from projector import projector_problems
+
+    t = np.arange(8.0)
+    H, R = np.column_stack([np.ones(8), t]), np.diag(np.where(t % 2 == 0, 0.5, 2.0) ** 2)   # cell 3 of notebook 10
+    errors, P_pred = km.wls_monte_carlo(H, R, np.array([2.0, 0.8]), 3000, np.random.default_rng(1))
+    figs = {"wls": ch.wls_error_figure(errors, P_pred), "input": ch.input_figure(ch.input_scenario(seed=2)),
+            "pendulum": ch.pendulum_figure(ch.pendulum_study(seed=31, q=0.5, r=0.01, n_steps=400)),
+            **{f"widget {W.name}": W.static() for W in ch.WIDGETS}}
+    problems = projector_problems(figs)
+    assert not problems, problems

@@ -138,8 +138,8 @@ def qr_figure(run: TrackingRun, *, q_over_r: float, r_filter: float, q_true: flo
     Bottom: NEES/NIS against their bands; the same two statistics for every other filter r at
     this q/r (they scale like 1/r, the estimates do not change); the expected position RMSE
     against the filter's q/r (it depends on nothing else)."""
-    fig, axes = fixed_figure(2, 3, figsize=(13.0, 7.4), left=0.06, right=0.985, bottom=0.085,
-                             top=0.9, wspace=0.3, hspace=0.5)
+    fig, axes = fixed_figure(2, 3, figsize=(11.0, 7.4), left=0.075, right=0.985, bottom=0.085,
+                             top=0.9, wspace=0.42, hspace=0.5)
     t, kf = run.t, run.kf
     skip = 10
     for i, (ax, name, unit) in enumerate(zip(axes[0, :2], ("position", "velocity"), ("m", "m/s"))):
@@ -199,7 +199,7 @@ def qr_figure(run: TrackingRun, *, q_over_r: float, r_filter: float, q_true: flo
     ax.set_ylabel("position RMSE (m)")
     ax.set_title("the estimate depends on q/r only", fontsize=11)
     ax.set_ylim(0, 1.6 * max(float(np.max(curve)), float(run.rmse[0])))      # room for the legend
-    ax.legend(loc="upper center", fontsize=10, ncol=2, frameon=False)
+    ax.legend(loc="upper left", fontsize=10, ncol=1, frameon=False)
     fast_axes(axes)
     if title:
         fig.suptitle(title)
@@ -301,7 +301,7 @@ def ut_comparison(alpha=1.0, beta=2.0, kappa=0.0, mu=UT_MU, P=UT_P, seed=0, n_mc
 
 def ut_figure(c: UTComparison):
     """Input plane with sigma points, output plane with UT vs Monte Carlo ellipses, and the weights."""
-    fig, axes = fixed_figure(1, 3, figsize=(13.0, 4.4), left=0.065, right=0.99, bottom=0.12, top=0.92, wspace=0.3,
+    fig, axes = fixed_figure(1, 3, figsize=(11.0, 4.4), left=0.085, right=0.99, bottom=0.12, top=0.92, wspace=0.36,
                              width_ratios=[1, 1.25, 0.9])
     ax = axes[0]
     if c.X is not None:
@@ -315,17 +315,17 @@ def ut_figure(c: UTComparison):
     ax.set_xlabel("bearing theta (deg)")
     ax.set_ylabel("range r (m)")
     if c.lam is not None:
-        ax.set_title(f"input: sigma points, spread sqrt(L+lambda) = {np.sqrt(2 + c.lam):.3g}", fontsize=10)
+        ax.set_title(f"input: spread sqrt(L+λ) = {np.sqrt(2 + c.lam):.3g}", fontsize=10)
     else:
-        ax.set_title("input: no sigma points (L + lambda <= 0)", fontsize=10)
+        ax.set_title("input: no sigma points (L + λ <= 0)", fontsize=10)
     if c.X is not None:
         ax.legend(loc="upper right", fontsize=10)
     ax = axes[1]
-    ax.scatter(c.mc_points[0], c.mc_points[1], s=2, color="tab:gray", alpha=0.35, label="Monte-Carlo samples")
+    ax.scatter(c.mc_points[0], c.mc_points[1], s=2, color="tab:gray", alpha=0.35, label="MC samples")
     e = ellipse(c.exact_mean, c.exact_cov)
     ax.plot(e[0], e[1], color="black", lw=2, label="exact 2-sigma")
     e = ellipse(c.mc.mean, c.mc.cov)
-    ax.plot(e[0], e[1], color="tab:green", lw=1.5, ls="--", label=f"Monte Carlo ({c.mc.n_evals}) 2-sigma")
+    ax.plot(e[0], e[1], color="tab:green", lw=1.5, ls="--", label=f"MC ({c.mc.n_evals}) 2-sigma")
     ax.plot(*c.exact_mean, "k+", ms=12, mew=2)
     if c.ut is not None:
         if c.indefinite:       # no ellipse exists; clamping the negative eigenvalue would hide it
@@ -336,7 +336,7 @@ def ut_figure(c: UTComparison):
             ax.plot(e[0], e[1], color="tab:red", lw=2, label="UT 2-sigma")
         ax.plot(*c.ut.mean, "x", color="tab:red", ms=10, mew=2, label="UT mean")
         ax.scatter(c.Y[0], c.Y[1], color="tab:red", s=30, zorder=3, marker="o", facecolors="none",
-                   label="f(sigma points)")
+                   label="f(σ points)")
     ax.set_xlabel("x = r cos(theta) (m)")
     ax.set_ylabel("y = r sin(theta) (m)")
     ax.set_title("output: UT vs Monte Carlo")
@@ -410,7 +410,9 @@ def wls_error_figure(errors, P_pred, *, n_shown: int = 3000):
     ax.set_xlabel(r"error in $p_0$ (m)")
     ax.set_ylabel(r"error in $v$ (m/s)")
     ax.set_title("WLS estimation errors: unbiased, covariance as predicted")
-    ax.legend(loc="upper right", fontsize=8)
+    y0, y1 = ax.get_ylim()
+    ax.set_ylim(y0, y1 + 0.45 * (y1 - y0))             # the legend above the cloud
+    ax.legend(loc="upper right", fontsize=10)
     return fig
 
 
@@ -445,7 +447,7 @@ def input_scenario(seed: int = 2, n_steps: int = 200) -> InputScenario:
 
 def input_figure(sc: InputScenario):
     """Position error with its ±2σ band, for the filter with and without the known input."""
-    fig, axes = new_figure(1, 2, figsize=(12.0, 4.0))
+    fig, axes = new_figure(1, 2, figsize=(11.0, 4.0))
     for ax, run, name in zip(axes, (sc.with_input, sc.without_input), ("with B u", "without B u")):
         err, sd = sc.xs[:, 0] - run.x[:, 0], np.sqrt(run.P[:, 0, 0])
         ax.fill_between(sc.t, -2 * sd, 2 * sd, color="tab:blue", alpha=0.25, label=r"$\pm2\sigma$ from $P(k)$")
@@ -455,7 +457,7 @@ def input_figure(sc: InputScenario):
         ax.set_ylabel("position error (m)")
         ax.set_title(f"Kalman filter {name}")
         ax.set_ylim(-12, 12)
-        ax.legend(loc="lower left", fontsize=8)
+        ax.legend(loc="lower left", fontsize=10)
     return fig
 
 
@@ -676,7 +678,8 @@ def pendulum_figure(p: PendulumStudy):
     axes[0].plot(p.t, np.degrees(p.est_aug[:, 0]), color="tab:red", lw=1, label="augmented UKF")
     axes[0].set_ylabel("angle (deg)")
     axes[0].set_title("Pendulum observed through sin(angle): estimates")
-    axes[0].legend(loc="upper right", fontsize=8, ncol=2)
+    axes[0].set_ylim(-75, 105)                         # the legend above the swings
+    axes[0].legend(loc="upper center", fontsize=10, ncol=3)
     for est, Ps, c, name in ((p.est_aug, p.P_aug, "tab:red", "augmented"), (p.est_add, p.P_add, "tab:blue", "additive")):
         sd = np.degrees(np.sqrt(Ps[:, 0, 0]))
         axes[1].plot(p.t, np.degrees(p.x_true[:, 0] - est[:, 0]), color=c, lw=1, label=f"{name}: truth - estimate")
@@ -685,7 +688,7 @@ def pendulum_figure(p: PendulumStudy):
     axes[1].set_xlabel("time (s)")
     axes[1].set_ylabel("angle error (deg)")
     axes[1].set_ylim(-12, 12)
-    axes[1].legend(loc="upper right", fontsize=8, ncol=2)
+    axes[1].legend(loc="upper right", fontsize=10, ncol=2)
     return fig
 
 
