@@ -138,3 +138,14 @@ def test_fir_figure_draws_the_zoh_pulse_response():
     assert abs(ch.fir_pulse_response(ex.a, ex.h, ex.h + eps) - ch.fir_pulse_response(ex.a, ex.h, ex.h - eps)) < 1e-8
     v = ch.fir_output_noise(ex)
     assert abs(np.corrcoef(v[1:], v[:-1])[0, 1] - ex.a) < 0.05        # coloured: filtered equation error
+
+
+def test_figures_are_readable_on_a_projector():
+    """The change-detection figure and the widgets' default views: text >= 10 pt at display size, no legend
+    over the data."""
+    from projector import projector_problems
+
+    figs = {"jump": ch.jump_figure(ch.jump_scenario(seed=5, N=600, window=10, alpha=1e-4)),
+            **{f"widget {W.name}": W.static() for W in ch.WIDGETS}}
+    problems = projector_problems(figs)
+    assert not problems, problems

@@ -174,7 +174,10 @@ def projection_figure(errors: dict, *, title: str = ""):
     ax.set_ylabel(r"parameter error $\|\hat\theta(k) - \theta\|$")
     ax.set_title(title or "Simplified estimators against RLS")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(loc="lower left")
+    lo = min(float(np.min(np.maximum(e, 1e-6))) for e in errors.values())
+    hi = max(float(np.max(np.maximum(e, 1e-6))) for e in errors.values())
+    ax.set_ylim(lo / 1.5, hi * 30.0)                      # a decade and a half above the curves for the legend
+    ax.legend(loc="upper right", ncol=2)
     fast_axes(ax)
     return fig
 
@@ -297,7 +300,7 @@ def gain_scheduling_figure(demo: dict, *, step: float = GS_STEP, y_design: float
         ax.set_ylabel(r"$(y - y_0)\,/\,$" + f"{step:g}" + " (-)")
         ax.set_title(title)
         ax.set_xlim(0, t_max)
-        ax.set_ylim(-0.6, 2.6)
+        ax.set_ylim(-0.6, 3.2)                       # the legend above the oscillation of y0 = 5
         ax.legend(loc="upper right", ncol=3)
     ref = demo[y_design]["scheduled"]
     for y0, col in colors.items():
@@ -409,6 +412,8 @@ def str_figure(res: STRResult):
         axes[2].plot(res.t, res.theta_true[:, i], color=col, ls="--", lw=1)
     axes[2].set_ylabel("parameter (dashed: true)")
     axes[2].set_xlabel("sample k (h = 0.5 s)")
+    lo, hi = axes[2].get_ylim()
+    axes[2].set_ylim(lo, hi + 0.35 * (hi - lo))           # the legend above the estimates
     axes[2].legend(loc="upper right", ncol=4)
     for ax in axes:
         ax.grid(alpha=0.3)
@@ -550,7 +555,9 @@ def jump_figure(sc: JumpScenario):
         axes[0].plot(k, sc.detected.theta[:, i], color=col, lw=1.3, label=fr"$\hat\theta_{i+1}$ with detection + reset")
         axes[0].plot(k, sc.plain.theta[:, i], color=col, ls=":", lw=1.5, label=fr"$\hat\theta_{i+1}$ plain RLS")
     axes[0].set_ylabel("parameter")
-    axes[0].legend(ncol=2, fontsize=8)
+    lo, hi = axes[0].get_ylim()
+    axes[0].set_ylim(lo, hi + 0.6 * (hi - lo))            # the legend above the estimates
+    axes[0].legend(ncol=2, fontsize=10, loc="upper center")
     axes[0].grid(alpha=0.3)
     axes[0].set_title("Abrupt parameter change at k = 300 (thick: true values)")
     axes[1].semilogy(k, sc.detected.statistic, color="tab:red", label="windowed sum of z(k)")
@@ -560,7 +567,7 @@ def jump_figure(sc: JumpScenario):
         axes[1].axvline(a, color="tab:green", lw=2, alpha=0.6, label="alarm: P reset")
     axes[1].set_xlabel("sample k")
     axes[1].set_ylabel("test statistic")
-    axes[1].legend(fontsize=8)
+    axes[1].legend(fontsize=10)
     axes[1].grid(alpha=0.3)
     return fig
 
@@ -575,7 +582,7 @@ def forgetting_comparison_figure(Phi_t, y_t, th_t, lams=(1.0, 0.98, 0.9, 0.8)):
     ax.set_ylabel(r"$\hat\theta_2$")
     ax.set_ylim(-1.2, 1.2)
     ax.set_title(r"Forgetting: speed against noise")
-    ax.legend(ncol=5, fontsize=8)
+    ax.legend(ncol=5, fontsize=10)
     ax.grid(alpha=0.3)
     return fig
 
