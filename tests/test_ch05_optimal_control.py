@@ -163,6 +163,9 @@ def test_preview_tracker_moves_before_the_step():
     assert run.y_preview[int(round(run.t_step / 0.1))] > 0.05
     fig = ch.preview_figure(run)
     assert all(ax.get_xlabel() and ax.get_ylabel() for ax in fig.axes)
+    from projector import projector_problems
+
+    assert not projector_problems({"preview": fig})          # legends 10 pt and off the curves
 
 
 def test_figures_are_labelled():

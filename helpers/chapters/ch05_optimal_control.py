@@ -537,7 +537,7 @@ def preview_figure(run: PreviewRun, *, window=(3.0, 9.0)):
     axes[0].plot(run.t[sel], run.r[sel], "k:", lw=2, label="reference r(k)")
     axes[0].plot(run.t[sel], run.y_preview[sel], lw=2, color="tab:blue", label="finite-horizon tracker (preview)")
     axes[0].plot(run.t[sel], run.y_causal[sel], lw=2, color="tab:orange", label=r"causal $-K_\infty x + \bar N r(k)$")
-    axes[0].set(xlabel="time (s)", ylabel="position p (m)", title="grey: before the step, r = 0", ylim=(-0.05, 0.4))
+    axes[0].set(xlabel="time (s)", ylabel="position p (m)", title="grey: before the step, r = 0", ylim=(-0.05, 0.52))   # legend above
     axes[0].legend(fontsize=10, loc="upper left")
     tu = run.t[:-1]
     su = (tu >= window[0]) & (tu <= window[1])
