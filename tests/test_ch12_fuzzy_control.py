@@ -194,7 +194,10 @@ def test_surface_complement_and_pd_figures_on_a_projector():
     runs = {"linear PD": fz.simulate_loop(lambda e, de: kp * e + kd * de, T=2.0),
             "linear PD, |u| <= 0.6": fz.simulate_loop(lambda e, de: kp * e + kd * de, u_max=0.6, T=2.0)}
     figs = {"surfaces": ch.surface_figure(surfaces, point=(0.2, 5.0)), "complements": ch.complement_figure(),
-            "pd surface": ch.pd_surface_figure(pd, kp, 2.0, 1.2, n_grid=5), "pd comparison": ch.pd_comparison_figure(runs)}
+            "pd surface": ch.pd_surface_figure(pd, kp, 2.0, 1.2, n_grid=5), "pd comparison": ch.pd_comparison_figure(runs),
+            "mf gallery": ch.mf_gallery_figure(), "vibration sets": ch.vibration_mf_figure()}
+    t, torque = fz.measured_torque(5.0, 0.2, 2.0, seed=0)
+    figs["signal"] = ch.signal_figure(t, torque, *fz.amplitude_spectrum(torque), fz.dominant_oscillation(torque))
     assert figs["surfaces"].get_figwidth() <= 10.0
     problems = projector_problems(figs)
     assert not problems, problems

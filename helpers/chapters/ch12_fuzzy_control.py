@@ -30,7 +30,7 @@ _MF_EXAMPLES = (("trimf", (2, 4, 6)), ("trapmf", (1, 3, 5, 8)), ("gaussmf", (1.0
 def mf_gallery_figure():
     """Fig. 12.2: every MATLAB membership function of :mod:`helpers.fuzzy_sets` on ``[0, 10]``."""
     x = np.linspace(0, 10, 501)
-    fig, axes = new_figure(2, 5, figsize=(13.0, 5.0), sharey=True)
+    fig, axes = new_figure(2, 5, figsize=(11.0, 5.6), sharey=True)
     for ax, (name, p) in zip(axes.ravel(), _MF_EXAMPLES):
         ax.plot(x, MF_FUNCTIONS[name][0](x, p), lw=2)
         ax.set_title(f"{name} {list(p)}", fontsize=10)
@@ -64,7 +64,7 @@ def _plot_terms(ax, x, var, title, xlabel, *, grid=True, legend=True):
 def vibration_mf_figure(fis: MamdaniFIS | None = None):
     """Figs. 12.4-12.6: membership functions of frequency, amplitude and likelihood."""
     fis = vibration_fis() if fis is None else fis
-    fig, axes = new_figure(1, 3, figsize=(13.0, 3.8))
+    fig, axes = new_figure(1, 3, figsize=(11.0, 3.8))
     specs = (("Fig. 12.4 frequency", "oscillation frequency (Hz)"),
              ("Fig. 12.5 amplitude", "oscillation amplitude (torque units)"),
              ("Fig. 12.6 vibration likelihood", "likelihood (-)"))
@@ -79,7 +79,7 @@ def vibration_mf_figure(fis: MamdaniFIS | None = None):
 
 def signal_figure(t, x, f, P1, peak):
     """Figs. 12.7 and 12.8: the measured torque and its single-sided amplitude spectrum."""
-    fig, (a1, a2) = new_figure(1, 2, figsize=(12.0, 3.8))
+    fig, (a1, a2) = new_figure(1, 2, figsize=(11.0, 3.8))
     a1.plot(t, x, "b-", lw=0.8)
     a1.set_xlabel("time (s)")
     a1.set_ylabel("torque")
