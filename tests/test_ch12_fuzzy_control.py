@@ -198,6 +198,7 @@ def test_surface_complement_and_pd_figures_on_a_projector():
             "mf gallery": ch.mf_gallery_figure(), "vibration sets": ch.vibration_mf_figure()}
     t, torque = fz.measured_torque(5.0, 0.2, 2.0, seed=0)
     figs["signal"] = ch.signal_figure(t, torque, *fz.amplitude_spectrum(torque), fz.dominant_oscillation(torque))
+    figs.update({f"widget {W.name}": W.static() for W in ch.WIDGETS})
     assert figs["surfaces"].get_figwidth() <= 10.0
     problems = projector_problems(figs)
     assert not problems, problems

@@ -200,8 +200,8 @@ def vibration_figure(d: VibrationData):
     """Six panels. Top: frequency and amplitude sets with the operating point, the rules' firing
     strengths. Bottom: each rule's clipped output set under the aggregate (filled) with the
     defuzzified value, the likelihood surface, and its cut along the frequency at this amplitude."""
-    fig, axes = fixed_figure(2, 3, figsize=(13.0, 7.6), left=0.055, right=0.985, bottom=0.075, top=0.955,
-                             hspace=0.42, wspace=0.42)
+    fig, axes = fixed_figure(2, 3, figsize=(11.0, 7.6), left=0.065, right=0.975, bottom=0.075, top=0.955,
+                             hspace=0.42, wspace=0.45)
     # no grids and direct labels instead of legends on the input sets: each legend costs ~20-40 ms per redraw
     _plot_terms(axes[0, 0], np.linspace(*FREQ_RANGE, 501), d.fis.inputs[0], "frequency sets (trapmf)",
                 "oscillation frequency (Hz)", grid=False, legend=False)
@@ -244,8 +244,8 @@ def vibration_figure(d: VibrationData):
     ax.axhline(d.point[1], color="w", ls="--", lw=1)
     ax.set_xlabel("oscillation frequency (Hz)")
     ax.set_ylabel("oscillation amplitude")
-    ax.set_title(f"likelihood surface ({WIDGET_GRID}x{WIDGET_GRID})")
-    fig.colorbar(cs, ax=ax, label="likelihood (-)", fraction=0.06, pad=0.02, ticks=[0, 0.5, 1])
+    ax.set_title(f"likelihood (colour), {WIDGET_GRID}x{WIDGET_GRID}")
+    fig.colorbar(cs, ax=ax, fraction=0.06, pad=0.02, ticks=[0, 0.5, 1])   # the title names the colour
     # cut at this amplitude
     ax = axes[1, 2]
     ax.plot(d.cut[0], d.cut[1], color="tab:purple", lw=2)
