@@ -20,9 +20,8 @@ Vibration detection (12.5.1)
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import functools
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
@@ -30,8 +29,7 @@ import scipy.linalg
 from . import numdiff
 from .fuzzy_inference import MamdaniFIS, defuzz
 from .fuzzy_sets import gbellmf, trapmf
-from .validation import check_callable
-from .validation import as_array, as_vector, check_int, check_scalar
+from .validation import as_array, as_vector, check_callable, check_int, check_scalar
 
 # ----------------------------------------------------------------------------------------
 # 12.5.1 Vibration detection
