@@ -527,8 +527,7 @@ class LinearMPC:
         blocks = [self._Fx, self._FPhi] if self.formulation == "condensed" else [self.A]
         start = sum(b.shape[0] for b in blocks)
         blocks += [self._F_hard, np.ones((1, n))]
-        self._M = np.vstack(blocks)
-        self._MT = np.ascontiguousarray(self._M.T)
+        self._M = np.ascontiguousarray(np.vstack(blocks))
         self._viol = slice(start, start + self._F_hard.shape[0])
         self._Nm = Nm
         self._u_lo_tol = (self.u_min - 1e-7).tolist()
@@ -600,7 +599,7 @@ class LinearMPC:
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (self.n,):
             x0 = as_vector("x0", x0, size=self.n)
-        y = x0 @ self._MT                                  # (x0 @ M^T: the fastest small product here)
+        y = self._M.dot(x0)                                # (ndarray.dot: 1.7 us against 4.5 us for x0 @ M^T, numpy 2.4)
         if not math.isfinite(y[-1]):
             as_vector("x0", x0)                             # raises with the standard message
         if u_prev is None:
@@ -630,12 +629,22 @@ class LinearMPC:
             d = as_vector("d", d, size=self.nd)
         if self._hard_rows.size:
             viol = y[self._viol] - self._f_hard
-            vmax = float(viol.max())
+            vmax = max(viol.tolist())                       # (a few rows: the builtin max is 2.5x faster)
             if vmax > 1e-9:
                 j = int(self._hard_rows[np.argmax(viol)])
                 raise ValueError(f"x0: violates the hard state constraint {self.row_names[j]} "
                                  f"(by {vmax:.4g}); the state is outside the hard constraint set")
         return x0, u_prev, x_ref, u_ref, d, y
+
+    def qp_data(self, x0, u_prev=None, *, x_ref=None, u_ref=None, d=None):
+        """The QP of one step from ``x0``: ``(f, upper, lower)`` with the fixed ``H`` and rows.
+
+        What :meth:`solve` hands the solver (linear term and the bounds of the simple and the
+        general rows), after the same argument checks; for checking a solution's KKT
+        conditions (:func:`helpers.qp.kkt_report`) outside the solver.
+        """
+        x0, u_prev, x_ref, u_ref, d, y = self._check(x0, u_prev, x_ref, u_ref, d)
+        return self._data(y, u_prev, x_ref, u_ref, d)
 
     def solve(self, x0, u_prev=None, *, x_ref=None, u_ref=None, d=None) -> MPCSolution:
         """Solve the MPC problem from ``x0`` (with ``u(-1) = u_prev`` for the rate limits).

@@ -123,9 +123,9 @@ class QPSolver:
 
     # -- backends -------------------------------------------------------------------------
     def _solve_daqp(self, f, upper, lower):
-        import daqp
-
         if self._model is None:
+            import daqp
+
             self._model = daqp.Model()
             self._sense = np.zeros(self.m, dtype=np.int32)
             self._sense[self.n_simple:][self.equality] = 5

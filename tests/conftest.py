@@ -88,6 +88,22 @@ SLOW_TESTS = {
     "test_quick_benchmark_runs_and_writes_the_table": "the benchmark suite in a subprocess (26 s)",
     "test_forgetting_try_this_interior_optimum_at_the_default_noise": "a sweep of 40 widget views (18 s)",
     "test_covariance_symmetric_psd_over_1e5_steps": "10^5 filter steps per form (12 s)",
+    # the next ones: >= 4.5 s each in the quick tier (pytest --durations=60 -m "not slow", one core, the
+    # other core busy; 2-core Xeon 2.0 GHz, 2026-12-16): 147 s of its 416 s
+    "test_widget_at_every_corner": "every widget at every corner of its sliders (about 50 s)",
+    "test_widget_moves_and_random_settings_give_finite_one_line_readouts": "ch. 3's widgets at random settings (13 s)",
+    "test_ml_estimate_of_R_is_within_its_cramer_rao_band_over_seeded_trials": "seeded ML trials (12 s)",
+    "test_surface_complement_and_pd_figures_on_a_projector": "ch. 12's surfaces drawn and measured (12 s)",
+    "test_figures_build_and_are_readable_on_a_projector": "ch. 9's figures drawn and measured (9 s)",
+    "test_nees_band_false_alarm_rate": "Monte Carlo of the NEES band (9 s)",
+    "test_static_figures_build_and_are_readable_on_a_projector": "ch. 11's figures drawn and measured (8 s)",
+    "test_resampling_variance_ordering_exact_and_monte_carlo": "resampling Monte Carlo (6 s)",
+    "test_widget_corners_give_no_exception_and_finite_readouts": "ch. 9's widget corners (6 s)",
+    "test_recursive_ml_consistent_and_posterior_els": "long RML/ELS runs (5 s)",
+    "test_qr_widget_mistuning_is_visible": "ch. 10's Q/R widget at mistuned settings (5 s)",
+    "test_parser_gives_valid_rules_or_positioned_value_errors": "rule-parser fuzzing (5 s)",
+    "test_static_figures_build_with_labels": "ch. 3's figures (5 s)",
+    "test_joint_ml_of_q_and_r_recovers_both": "joint ML of Q and R (5 s)",
 }
 #: Parametrized slow tests keep this many parameters (the first, in collection order) in the quick tier.
 QUICK_SAMPLE = 2

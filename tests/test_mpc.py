@@ -226,7 +226,7 @@ def test_kkt_conditions_hold_at_the_active_set_solution():
     rows are exactly those where a bound holds with equality and the multiplier is nonzero."""
     c, x0 = mpc.two_mass_problem(20)
     sol = c.solve(x0)
-    fz, up, lo = c._data(c._M @ x0, np.zeros(2), None, None, None)
+    fz, up, lo = c.qp_data(x0)
     res = qp.kkt_report(c._H, fz, c._A_rows, up, lo, sol.qp.z, sol.qp.lam, n_simple=c._n_simple)
     assert res["n_active"] == len(sol.qp.active) > 5
     for key in ("stationarity", "complementarity", "primal", "dual"):

@@ -83,7 +83,7 @@ def step_cases(quick=False):
         return over, raw
 
     paired()
-    pairs = [paired() for _ in range(rep)]
+    pairs = [paired() for _ in range(1 if quick else 31)]   # 31 x 40 steps: ~0.2 s; a steadier median under load
     overhead = Stat([o for o, _ in pairs], 1.0 / steps)
     solver = Stat([r for _, r in pairs], 1.0 / steps)
     out.append(Case("06 MPC", f"our overhead per step (validation, QP data, result), N={N}", overhead, solver,
@@ -94,7 +94,7 @@ def step_cases(quick=False):
 
     def osqp_steps():
         for x, u in zip(xs, ups):
-            o._solver._solve(*o._data(o._M @ x, u, None, None, None))
+            o._solver._solve(*o.qp_data(x, u))
 
     ours()
     a2, b2 = measure_pair(ours, osqp_steps, repeat=rep, scale=1.0 / steps)

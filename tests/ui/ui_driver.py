@@ -16,9 +16,11 @@ Python: one round trip per move, and the callback's completion is known exactly,
 step too fine for the printed readout is nudged further at once, a frozen figure fails at once,
 and the key-to-image latency (:func:`time_control`) comes out of the same stamps.
 
-In JupyterLab a :class:`LabNotebook` is one page (tab) of one notebook: it can be opened and its
-cells started without waiting (:meth:`LabNotebook.start_open`, :meth:`LabNotebook.start_run`),
-so several notebooks run at once in the one server while another one is being driven.
+In JupyterLab a :class:`LabNotebook` is one notebook in a page (tab) of its own: it can be opened
+and its cells started without waiting (:meth:`LabNotebook.start_open`, :meth:`LabNotebook.start_run`),
+so several notebooks run at once in the one server while another one is being driven. A page is
+used again for a later notebook once its notebook is closed (:meth:`LabNotebook.detach`), so the
+page holds one notebook at a time and ``shell.currentWidget`` is always that notebook.
 """
 
 from __future__ import annotations
@@ -451,6 +453,20 @@ _KERNEL_READY_JS = r"""
 }
 """
 
+# Close every document of the main area without saving (marked clean: no dialog); the number of
+# notebook panels left in the page (0 when the page can take the next notebook).
+_DETACH_JS = r"""
+() => {
+  const app = window.jupyterapp;
+  if (!app) return -1;
+  for (const w of Array.from(app.shell.widgets('main'))) {
+    if (w.context && w.context.model) w.context.model.dirty = false;
+    w.dispose();
+  }
+  return document.querySelectorAll('.jp-NotebookPanel').length;
+}
+"""
+
 # Done when the kernel is idle, no cell is running, and either a cell failed or every cell of
 # the run (all code cells, or the indices given) has an execution count.
 _RUN_DONE_JS = r"""
@@ -544,11 +560,16 @@ class LabNotebook:
     :meth:`finish_run` waits for the end and returns the per-cell report.
     """
 
-    def __init__(self, context, server, name: str):
+    def __init__(self, context, server, name: str, page=None):
         self.name, self.server = name, server
-        self.page = context.new_page()
+        # A page of an earlier notebook (see :meth:`detach`) has JupyterLab loaded: the notebook
+        # is opened in it as a document, without loading the application again.
+        self.reused = page is not None
+        if page is None:
+            page = context.new_page()
+            page.on("console", lambda m: m.type == "error" and page.console_errors.append(m.text))
+        self.page = page
         self.page.console_errors = []
-        self.page.on("console", lambda m: m.type == "error" and self.page.console_errors.append(m.text))
         self.cells: list[int] | None = None
         self.state = "new"           # new -> opening -> running -> done
         self.kernel_id: str | None = None
@@ -560,8 +581,11 @@ class LabNotebook:
     def start_open(self) -> None:
         workspace = "ui-" + re.sub(r"[^A-Za-z0-9_-]", "-", Path(self.name).stem)
         self._t0 = time.monotonic()
-        self.page.goto(f"{self.server.url}/lab/workspaces/{workspace}/tree/{self.name}?token={self.server.token}",
-                       wait_until="commit", timeout=120_000)
+        if self.reused:
+            self.page.evaluate("(p) => { window.jupyterapp.commands.execute('docmanager:open', {path: p}); }", self.name)
+        else:
+            self.page.goto(f"{self.server.url}/lab/workspaces/{workspace}/tree/{self.name}?token={self.server.token}",
+                           wait_until="commit", timeout=120_000)
         self.state = "opening"
 
     def kernel_ready(self) -> bool:
@@ -654,18 +678,21 @@ class LabNotebook:
             " return {source: c.model.sharedModel.getSource(), count: c.model.executionCount,"
             " state: c.model.executionState, outputs: outs}; }", index)
 
+    def _current_kernel_id(self) -> str | None:
+        if self.kernel_id is not None:
+            return self.kernel_id
+        try:
+            return self.page.evaluate(
+                "() => { const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;"
+                " const k = w && w.sessionContext && w.sessionContext.session && w.sessionContext.session.kernel;"
+                " return k ? k.id : null; }")
+        except Exception:
+            return None
+
     def close(self) -> None:
         """Close the page and shut the notebook's kernel down, by its id, through the server's
         REST API (whatever state the page is in: a failed test must not leave a busy kernel)."""
-        kernel_id = self.kernel_id
-        if kernel_id is None:
-            try:
-                kernel_id = self.page.evaluate(
-                    "() => { const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;"
-                    " const k = w && w.sessionContext && w.sessionContext.session && w.sessionContext.session.kernel;"
-                    " return k ? k.id : null; }")
-            except Exception:
-                kernel_id = None
+        kernel_id = self._current_kernel_id()
         try:
             self.page.close()
         except Exception:
@@ -673,6 +700,31 @@ class LabNotebook:
         if kernel_id:
             shutdown_kernel_by_id(self.server, kernel_id)
         self.state = "closed"
+
+    def detach(self):
+        """Close the notebook (its document, unsaved, and its kernel) but keep the page, with
+        JupyterLab loaded, for the next notebook; returns the page, or ``None`` (page closed)
+        when the page is not clean afterwards (a dialog, a document left, no application).
+
+        Loading JupyterLab is most of the cost of opening a notebook in a new page (about 6 of
+        14 CPU-seconds in Chromium on a 2-core Xeon, and 18-25 s of wall time under load)."""
+        kernel_id = self._current_kernel_id()
+        page = None
+        try:
+            left = self.page.evaluate(_DETACH_JS)
+            if left == 0 and not self.page.locator(".jp-Dialog").count():
+                page = self.page
+        except Exception:
+            page = None
+        if page is None:
+            try:
+                self.page.close()
+            except Exception:
+                pass
+        if kernel_id:
+            shutdown_kernel_by_id(self.server, kernel_id)
+        self.state = "closed"
+        return page
 
 
 def shutdown_kernel_by_id(server, kernel_id: str, timeout_s: float = 30) -> None:
@@ -805,7 +857,9 @@ class LabPool:
     the next ones up to ``width`` pages in all (each its own page and kernel), and starts their
     cells as soon as their kernels are ready (:meth:`pump`, called while the suite waits or
     between widget moves); so while one notebook's widgets are being moved, the following
-    notebooks load and execute. :meth:`release` shuts a notebook's kernel down and closes its page.
+    notebooks load and execute. :meth:`release` shuts a notebook's kernel down and closes the
+    notebook; its page, with JupyterLab loaded, opens the next notebook (:meth:`LabNotebook.detach`),
+    so the application loads about ``width`` times per session, not once per notebook.
     """
 
     def __init__(self, context, server, order: list[str], cells_of, width: int = 3,
@@ -813,10 +867,14 @@ class LabPool:
         self.context, self.server, self.order = context, server, list(order)
         self.cells_of, self.width, self.kernel_timeout_s = cells_of, max(1, width), kernel_timeout_s
         self.open: dict[str, LabNotebook] = {}
+        self.idle_pages: list = []          # pages of released notebooks, JupyterLab loaded
+        self.pages_loaded = 0               # JupyterLab page loads in all
 
     def _ensure(self, name: str) -> LabNotebook:
         if name not in self.open:
-            nb = LabNotebook(self.context, self.server, name)
+            page = self.idle_pages.pop() if self.idle_pages else None
+            self.pages_loaded += page is None
+            nb = LabNotebook(self.context, self.server, name, page=page)
             nb.start_open()
             self.open[name] = nb
         return self.open[name]
@@ -857,9 +915,18 @@ class LabPool:
         return nb
 
     def release(self, nb: LabNotebook) -> None:
-        nb.close()
+        page = nb.detach()
+        if page is not None:
+            self.idle_pages.append(page)
         self.open.pop(nb.name, None)
 
     def close_all(self) -> None:
         for nb in list(self.open.values()):
-            self.release(nb)
+            nb.close()
+            self.open.pop(nb.name, None)
+        for page in self.idle_pages:
+            try:
+                page.close()
+            except Exception:
+                pass
+        self.idle_pages.clear()
