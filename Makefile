@@ -115,10 +115,15 @@ UNIT_SELECT := -m "not slow"
 UNIT_ENV := HYPOTHESIS_PROFILE=$${HYPOTHESIS_PROFILE:-quick}
 UI_IN_TEST ?= UI_RUN=widgets
 endif
+# The run's wall time is judged at the end against the budget of BUDGETS["make test"] (tests/benchmarks/
+# yardstick.py: 5 min for the quick tier on the reference machine), normalised by the yardstick timed
+# just before the tests start (9 samples, about 4 s here).
+YARDSTICK := PYTHONPATH=tests $(VPY) -m benchmarks.yardstick
 test: $(TEST_STAMP)
 	@rm -f $(SEEDMAP_JSON) $(UI_LOG) $(NB_LOG)
 	@echo "$(if $(FULL),full tier (FULL=1): every test,quick tier: unit tests but the slow ones (make test FULL=1 runs them too)); notebooks (nbval) and browser tests (tests/ui) run in the background, their logs follow the unit tests"
-	@$(UI_IN_TEST) $(VPY) -m pytest -rs -p no:cacheprovider $(PYTEST_ARGS) tests/ui > $(UI_LOG) 2>&1 & ui=$$!; \
+	@y=$$($(YARDSTICK) --median 9); t0=$$(date +%s); \
+	$(UI_IN_TEST) $(VPY) -m pytest -rs -p no:cacheprovider $(PYTEST_ARGS) tests/ui > $(UI_LOG) 2>&1 & ui=$$!; \
 	$(VPY) -m pytest -p no:cacheprovider $(NBVAL) $(PYTEST_ARGS) notebooks > $(NB_LOG) 2>&1 & nb=$$!; \
 	$(UNIT_ENV) $(VPY) -m pytest -p no:cacheprovider --ignore=tests/ui --seedmap-json=$(SEEDMAP_JSON) $(UNIT_SELECT) $(PYTEST_ARGS) tests; main=$$?; \
 	wait $$nb; nbrc=$$?; wait $$ui; uirc=$$?; \
@@ -127,6 +132,7 @@ test: $(TEST_STAMP)
 	echo "============================== browser tests (tests/ui) =============================="; \
 	cat $(UI_LOG); \
 	$(VPY) -m helpers.seedmap --results $(SEEDMAP_JSON); \
+	$(if $(FULL),echo "make test FULL=1: $$(( $$(date +%s) - t0 )) s (yardstick $$y s; the budget is for the quick tier)",$(YARDSTICK) --judge "make test" $$(( $$(date +%s) - t0 )) $$y); \
 	test $$main -eq 0 && test $$nbrc -eq 0 && test $$uirc -eq 0
 
 unit: $(TEST_STAMP)

@@ -43,6 +43,7 @@ BUDGETS = {
     "widget callback": 0.150,      # issues 3-6: each widget callback, rendering included
     "widget first draw": 0.500,    # a widget appearing (a fresh figure; fonts, ticks and layout built)
     "notebook under nbval": 20.0,  # issue 8: one notebook under nbval, pytest and kernel start included
+    "make test": 300.0,            # issue 21: the quick tier, warm, with all fourteen notebooks
 }
 
 PY_LOOP = 200_000
@@ -155,9 +156,25 @@ def parts_times(repeat: int = 5) -> dict[str, float]:
     return out
 
 
+def judge(name: str, t: float, y: float) -> str:
+    """One line: ``t`` seconds measured on a machine whose yardstick median is ``y``, normalised
+    to the reference machine and compared with ``BUDGETS[name]``."""
+    tn, budget = normalised(t, y), BUDGETS[name]
+    return (f"{name}: {t:.0f} s here; yardstick {y * 1e3:.0f} ms here, {REFERENCE * 1e3:.0f} ms on the reference "
+            f"machine (x{y / REFERENCE:.1f}); normalised {tn:.0f} s against the budget {budget:.0f} s: "
+            + ("met" if tn <= budget else "MISSED"))
+
+
 if __name__ == "__main__":   # PYTHONPATH=tests python -m benchmarks.yardstick [samples]
     import sys
 
+    if sys.argv[1:2] == ["--median"]:          # make test: the median of k samples, in seconds
+        warm_up()
+        print(f"{statistics.median(run_once() for _ in range(int(sys.argv[2]))):.4f}")
+        sys.exit(0)
+    if sys.argv[1:2] == ["--judge"]:           # make test: --judge NAME SECONDS YARDSTICK_SECONDS
+        print(judge(sys.argv[2], float(sys.argv[3]), float(sys.argv[4])))
+        sys.exit(0)
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 50
     warm_up()
     ts = sorted(run_once() for _ in range(n))
