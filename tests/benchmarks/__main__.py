@@ -140,11 +140,15 @@ def main(argv=None):
     ap.add_argument("--no-browser", action="store_true",
                     help="skip the widget latency in headless Chromium (benchmarks.browser; never in --quick)")
     ap.add_argument("--no-longruns", action="store_true", help="skip the 10^5-step long runs (benchmarks.longruns)")
+    ap.add_argument("--note", help="one line on the conditions of this run, printed under Machine "
+                                   "(e.g. how a slower machine was emulated)")
     ap.add_argument("--only", help="comma-separated: run only these blocks (names as printed, e.g. "
                                    "ukf_cases,widget_cases,bench_mpc)")
     args = ap.parse_args(argv)
     out = args.out if args.out is not None else ("-" if args.quick else str(HERE / "RESULTS.md"))
     info = machine()      # before anything runs: the load average is the machine's, not ours
+    if args.note:
+        info.append(f"- conditions: {args.note}")
     t_start = time.perf_counter()
     ys = yardstick.Yardstick(quick=args.quick)
     parts = yardstick.parts_times(1 if args.quick else 5)

@@ -48,10 +48,13 @@ def yardstick_line(path: Path) -> str:
 
 
 def machine_line(path: Path) -> str:
+    machine, conditions = "(no machine line)", ""
     for line in path.read_text().splitlines():
         if line.startswith("- machine:"):
-            return line[len("- machine: "):]
-    return "(no machine line)"
+            machine = line[len("- machine: "):]
+        elif line.startswith("- conditions:"):
+            conditions = "; " + line[len("- conditions: "):]
+    return machine + conditions
 
 
 def compare(a: Path, b: Path) -> tuple[list[str], int]:
