@@ -97,3 +97,36 @@ def test_a_long_run_that_hands_back_an_indefinite_matrix_silently_is_missed():
     inf = np.stack([np.eye(2), np.full((2, 2), np.inf)])
     assert longruns._row("P", "p", 2, None, [], 0.0, stack=inf)["verdict"] == "MISSED"
     assert longruns._row("P", "p", 2, None, [], 0.0, min_eig=-1e-3)["verdict"] == "MISSED"
+
+
+def test_make_test_judge_line_normalises_by_the_yardstick():
+    # 600 s beside a yardstick 5x the reference's -> 120 s on the reference machine: within 300 s
+    line = yardstick.judge("make test", 600.0, 5 * yardstick.REFERENCE)
+    assert line.startswith("make test: 600 s here;") and "(x5.0)" in line and "normalised 120 s" in line
+    assert line.endswith(": met")
+    assert yardstick.judge("make test", 2000.0, yardstick.REFERENCE).endswith(": MISSED")
+
+
+def _results(path, rows, machine="x86_64, test CPU"):
+    head = ["# Benchmark results", "", "## Machine", "", f"- machine: {machine}", "- conditions: made up", "",
+            "## Yardstick", "", "- this run: 3 yardstick samples", "", "## Cases", "",
+            "| case | ours (min / median) | reference (min / median) | ratio | "
+            "normalised median (yardstick beside it) | target | verdict |", "|---|---|---|---|---|---|---|"]
+    path.write_text("\n".join(head + [f"| {n} (note {k}) | 1 us / 1 us | {ref}: 1 us / 1 us | {r} | - | ratio <= 1 | {v} |"
+                                      for k, (n, ref, r, v) in enumerate(rows)]) + "\n\n## Scaling\n\n| x | y |\n")
+
+
+def test_compare_lists_the_cases_whose_verdicts_differ(tmp_path):
+    from benchmarks import compare
+
+    a, b = tmp_path / "a.md", tmp_path / "b.md"
+    _results(a, [("KF step", "filterpy", "0.9", "met"), ("DARE", "scipy", "0.5", "report"),
+                 ("MPC overhead", "raw", "0.8", "met"), ("only in a", "x", "0.1", "met")])
+    _results(b, [("KF step", "filterpy", "1.1", "MISSED"), ("DARE", "scipy", "0.6", "report"),
+                 ("MPC overhead", "raw", "0.9", "met")], machine="x86_64, other CPU")
+    lines, n = compare.compare(a, b)
+    text = "\n".join(lines)
+    assert n == 1 and "judged cases in both: 2; same verdict: 1; different: 1" in text
+    assert "**KF step** (filterpy), target ratio <= 1: A met (ratio 0.9" in text and "B MISSED (ratio 1.1" in text
+    assert "judged in one file only (1): only in a" in text and "other CPU; made up" in text
+    assert compare.main([str(a), str(a)]) == 0 and compare.main([str(a), str(b), "--markdown"]) == 1
