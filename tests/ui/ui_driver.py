@@ -692,30 +692,25 @@ class LabNotebook:
     def close(self) -> None:
         """Close the page and shut the notebook's kernel down, by its id, through the server's
         REST API (whatever state the page is in: a failed test must not leave a busy kernel)."""
-        kernel_id = self._current_kernel_id()
-        try:
-            self.page.close()
-        except Exception:
-            pass
-        if kernel_id:
-            shutdown_kernel_by_id(self.server, kernel_id)
-        self.state = "closed"
+        self.detach(keep=False)
 
-    def detach(self):
+    def detach(self, keep: bool = True):
         """Close the notebook (its document, unsaved, and its kernel) but keep the page, with
         JupyterLab loaded, for the next notebook; returns the page, or ``None`` (page closed)
-        when the page is not clean afterwards (a dialog, a document left, no application).
+        when ``keep`` is false or the page is not clean afterwards (a dialog, a document left,
+        no application).
 
-        Loading JupyterLab is most of the cost of opening a notebook in a new page (about 6 of
-        14 CPU-seconds in Chromium on a 2-core Xeon, and 18-25 s of wall time under load)."""
+        Loading JupyterLab is most of the cost of opening a notebook in a new page (6-9 of the
+        14-19 CPU-seconds in Chromium on a 2-core Xeon, and 18-25 s of wall time under load)."""
         kernel_id = self._current_kernel_id()
         page = None
-        try:
-            left = self.page.evaluate(_DETACH_JS)
-            if left == 0 and not self.page.locator(".jp-Dialog").count():
-                page = self.page
-        except Exception:
-            page = None
+        if keep:
+            try:
+                left = self.page.evaluate(_DETACH_JS)
+                if left == 0 and not self.page.locator(".jp-Dialog").count():
+                    page = self.page
+            except Exception:
+                page = None
         if page is None:
             try:
                 self.page.close()
