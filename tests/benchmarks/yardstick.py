@@ -169,8 +169,9 @@ if __name__ == "__main__":   # PYTHONPATH=tests python -m benchmarks.yardstick [
     import sys
 
     if sys.argv[1:2] == ["--median"]:          # make test: the median of k samples, in seconds
-        warm_up()
-        print(f"{statistics.median(run_once() for _ in range(int(sys.argv[2]))):.4f}")
+        ys = Yardstick()
+        ys.sample(int(sys.argv[2]))
+        print(f"{ys.median:.4f}")
         sys.exit(0)
     if sys.argv[1:2] == ["--judge"]:           # make test: --judge NAME SECONDS YARDSTICK_SECONDS
         print(judge(sys.argv[2], float(sys.argv[3]), float(sys.argv[4])))
