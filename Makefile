@@ -101,7 +101,7 @@ lab: $(RUN_STAMP)
 # `make ui` keeps the defaults of tests/ui (every cell, two exercises).
 # Two tiers. `make test` is the quick tier, for every commit: the unit tests but the slow ones
 # (-m "not slow"; SLOW_TESTS in tests/conftest.py lists them and why; 25 hypothesis examples per
-# property instead of 100), every notebook under nbval,
+# property instead of 100), every notebook under nbval (text outputs; no figure is drawn: NB_IPYTHONDIR),
 # and the browser suite answering the default two exercises through the page. `make test FULL=1`
 # (what .ci/run calls) runs everything: the slow tests too, and an exercise of every chapter.
 UI_LOG := $(VENV)/ui-tests.log
@@ -114,6 +114,17 @@ else
 UNIT_SELECT := -m "not slow"
 UNIT_ENV := HYPOTHESIS_PROFILE=$${HYPOTHESIS_PROFILE:-quick}
 UI_IN_TEST ?= UI_RUN=widgets
+# The quick tier's nbval kernels draw no figure. They read the IPython profile in NB_IPYTHONDIR, whose
+# InlineBackend.figure_formats is empty, so a displayed figure's output is its text/plain line
+# ("<Figure size ... with N Axes>"): what nbval and tests/nbval_outputs.py compare (images never are).
+# Drawing the static figures to PNG was 55% of the nbval run (all notebooks, quiet machine:
+# 342 s -> 158 s; 03: 30.6 s -> 12.7 s), with the same 249 of 249 text outputs identical.
+# What the quick tier then does not check is that every static figure draws: the full tier (CI)
+# and `make notebooks` draw them all, and the browser suite draws every widget's figures.
+NB_IPYTHONDIR := $(VENV)/ipython-nbval-quick
+NB_ENV := IPYTHONDIR=$(NB_IPYTHONDIR)
+NB_PROFILE := mkdir -p $(NB_IPYTHONDIR)/profile_default && \
+  echo 'c.InlineBackend.figure_formats = set()' > $(NB_IPYTHONDIR)/profile_default/ipython_kernel_config.py;
 endif
 # The run's wall time is judged at the end against the budget of BUDGETS["make test"] (tests/benchmarks/
 # yardstick.py: 5 min for the quick tier on the reference machine), normalised by the yardstick timed
@@ -124,7 +135,7 @@ test: $(TEST_STAMP)
 	@echo "$(if $(FULL),full tier (FULL=1): every test,quick tier: unit tests but the slow ones (make test FULL=1 runs them too)); notebooks (nbval) and browser tests (tests/ui) run in the background, their logs follow the unit tests"
 	@y=$$($(YARDSTICK) --median 9); t0=$$(date +%s); \
 	$(UI_IN_TEST) $(VPY) -m pytest -rs -p no:cacheprovider $(PYTEST_ARGS) tests/ui > $(UI_LOG) 2>&1 & ui=$$!; \
-	$(VPY) -m pytest -p no:cacheprovider $(NBVAL) $(PYTEST_ARGS) notebooks > $(NB_LOG) 2>&1 & nb=$$!; \
+	$(NB_PROFILE) $(NB_ENV) $(VPY) -m pytest -p no:cacheprovider $(NBVAL) $(PYTEST_ARGS) notebooks > $(NB_LOG) 2>&1 & nb=$$!; \
 	$(UNIT_ENV) $(VPY) -m pytest -p no:cacheprovider --ignore=tests/ui --seedmap-json=$(SEEDMAP_JSON) $(UNIT_SELECT) $(PYTEST_ARGS) tests; main=$$?; \
 	wait $$nb; nbrc=$$?; wait $$ui; uirc=$$?; \
 	echo "============================== notebooks (nbval) =============================="; \
