@@ -4,6 +4,8 @@
 than ``DISPLAY_PX`` pixels is shrunk to that width by the notebook (JupyterLab's output area on a
 1280-pixel projector, sidebar collapsed, is about 1100 pixels wide), and its text with it.
 ``legends_over_data(fig)`` lists the legends that cover a drawn point or line segment of their axes.
+``cut_off(fig)`` lists what is drawn partly outside the figure: a title, tick label or legend cut at
+its edge (a widget's figure is shown at its own size, with fixed margins, not trimmed to its content).
 """
 
 from __future__ import annotations
@@ -80,6 +82,32 @@ def legends_over_data(fig, margin: float = 2.0) -> list[str]:
             if offsets.size and inside(coll.get_offset_transform().transform(offsets)):
                 hits.append(f"{ax.get_title()[:30]!r}: {coll.get_label()[:30]}")
     return hits
+
+
+def cut_off(fig, tol: float = 1.0) -> list[str]:
+    """``["axes 'title': right (by 12 px)", ...]``: each axes (its title, labels, tick labels, legend and
+    unclipped texts, as matplotlib's tight bounding box counts them), figure text and figure legend
+    that reaches more than ``tol`` pixels past an edge of the figure."""
+    r = _renderer(fig)
+    W, H = fig.bbox.width, fig.bbox.height
+    found = []
+
+    def check(name, bb):
+        over = {"left": -bb.x0, "right": bb.x1 - W, "bottom": -bb.y0, "top": bb.y1 - H}
+        sides = [f"{side} (by {px:.0f} px)" for side, px in over.items() if px > tol]
+        if sides:
+            found.append(f"{name}: {', '.join(sides)}")
+
+    for i, ax in enumerate(fig.axes):
+        if ax.get_visible():
+            check(f"axes {ax.get_title()[:40] or i!r}", ax.get_tightbbox(r))
+    for t in fig.texts:
+        if t.get_visible() and t.get_text().strip():
+            check(f"figure text {t.get_text()[:40]!r}", t.get_window_extent(r))
+    for leg in fig.legends:
+        if leg.get_visible():
+            check("figure legend", leg.get_window_extent(r))
+    return found
 
 
 def projector_problems(figs: dict, limit: int | None = None) -> dict:

@@ -15,6 +15,11 @@ figure pool (as the live callback does):
 Each render must give: no exception, no warning of any kind (a warning would be printed into the
 notebook), a readout without NaN/inf, a matplotlib Figure, and for a refused combination the
 ``refused: ...`` readout with a message figure.
+
+At the defaults and every corner setting, nothing may be drawn past the figure's edge
+(:func:`projector.cut_off`): a widget's figure is shown at its own size with fixed margins, so a
+title that grows with its numbers (``54345 distinct``), or a y label outside a narrow margin, is cut
+in the browser.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ from matplotlib.figure import Figure
 from helpers.manifest import all_widgets
 from helpers.plotting import FigurePool, reusing
 from helpers.widgets import REFUSED, finite_readout
+from projector import cut_off
 
 #: Random combinations per widget in the fast test and in the slow one.
 N_RANDOM_FAST = 3
@@ -112,3 +118,19 @@ def test_widget_at_every_corner(widget):
 @pytest.mark.parametrize("widget", [w for _, w in WIDGETS], ids=IDS)
 def test_widget_at_random_combinations(widget):
     _run(widget, random_settings(widget, N_RANDOM, seed=2020))
+
+
+@pytest.mark.parametrize("widget", [w for _, w in WIDGETS], ids=IDS)
+def test_widget_figure_fits_at_defaults_and_corners(widget):
+    pool = FigurePool()
+    cut = {}
+    for params in [{}] + corner_settings(widget):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")            # test_widget_at_every_corner checks the warnings
+            with reusing(pool):
+                figure = widget.render(**params).figure
+        found = cut_off(figure)
+        if found:
+            cut[repr(params)] = found
+    plt.close("all")
+    assert not cut, f"{widget.name}: drawn past the figure's edge: {cut}"

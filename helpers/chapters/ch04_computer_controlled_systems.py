@@ -348,13 +348,13 @@ def windup_figure(data: WindupData):
     ax_i.plot(lin.t, lin.I, color="0.55", ls="--", lw=2)
     if data.anti_windup != "none":
         ax_i.plot(data.unprotected.t, data.unprotected.I, color="tab:orange", ls=":", lw=2)
-    ax_i.plot(lim.t, lim.I, color="tab:green", lw=1.6)
+    ax_i.plot(lim.t, lim.I, color="tab:blue", lw=1.6)
     ax_i.set_ylim(-0.5, 4.0)
     for ax in (ax_y, ax_u, ax_i):
         ax.set_xlim(0, T_WINDUP)
     ax_i.set_xlabel("time t (s)")
     ax_i.set_ylabel("integral state I (V)")
-    ax_i.set_title("integral state (line styles as left)")
+    ax_i.set_title("integral state (lines as left)")
     fast_axes((ax_y, ax_u, ax_i))
     return fig
 

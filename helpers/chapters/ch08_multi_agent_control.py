@@ -536,7 +536,7 @@ def consensus_figure(data: ConsensusData, A, positions, x0):
     fig, (a0, a1, a2) = fixed_figure(1, 3, figsize=(11.0, 4.2), left=0.01, right=0.985, bottom=0.13,
                                      top=0.87, wspace=0.36, width_ratios=(0.8, 1.3, 1.3))
     draw_graph(a0, A, positions, values=x0, vmin=0, vmax=10, node_size=50 if data.n > 15 else 100)
-    a0.set_title(f"{data.graph}: λ2={data.lam2:.3g}, λmax={data.lam_max:.3g}\n(colour: x_i(0))")
+    a0.set_title(f"{data.graph} (colour: x_i(0))\nλ2={data.lam2:.3g}, λmax={data.lam_max:.3g}")
     xs = data.x
     cmap = colormaps["viridis"]
     a1.add_collection(LineCollection(np.stack([np.broadcast_to(data.t[:, None], xs.shape), xs], axis=-1)

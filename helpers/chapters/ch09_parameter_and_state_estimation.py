@@ -353,7 +353,7 @@ class ComparisonData:
 
 
 def comparison_figure(d: ComparisonData):
-    fig, (ax, ax2, ax3) = fixed_figure(1, 3, figsize=(11.0, 4.8), left=0.055, right=0.99, bottom=0.12, top=0.9,
+    fig, (ax, ax2, ax3) = fixed_figure(1, 3, figsize=(11.0, 4.8), left=0.075, right=0.99, bottom=0.12, top=0.9,
                                        wspace=0.3, width_ratios=[1.15, 1, 1])
     ax.plot(d.meas_xy[:, 0], d.meas_xy[:, 1], ".", color="tab:orange", ms=4, label="measurements")
     ax.plot(d.xs[:, 0], d.xs[:, 1], color="black", lw=2, label="truth")
@@ -756,7 +756,7 @@ class OneStepData:
 
 
 def one_step_figure(d: OneStepData):
-    fig, axes = fixed_figure(1, 3, figsize=(11.0, 4.5), left=0.065, right=0.99, bottom=0.13, top=0.9, wspace=0.3)
+    fig, axes = fixed_figure(1, 3, figsize=(11.0, 4.5), left=0.065, right=0.965, bottom=0.13, top=0.9, wspace=0.3)
     grid = GROWTH_GRID
     lo_hi = (-30.0, 30.0)
     bins = np.linspace(lo_hi[0], lo_hi[1], 121)
@@ -794,7 +794,7 @@ def one_step_figure(d: OneStepData):
     ax.set_ylim(0.0, 1.8 * max(float(d.exact_post.max()), float(post_hist.max())))
     ax.set_xlabel("state x")
     ax.set_ylabel("density")
-    ax.set_title(f"resampled: {d.distinct} distinct, {100 * d.share_negative:.0f} % at x < 0")
+    ax.set_title(f"resampled: {d.distinct} distinct, {100 * d.share_negative:.0f}% at x<0")
     ax.legend(fontsize=10, loc="upper left")
     fast_axes(axes)
     return fig
