@@ -5,7 +5,8 @@ than ``DISPLAY_PX`` pixels is shrunk to that width by the notebook (JupyterLab's
 1280-pixel projector, sidebar collapsed, is about 1100 pixels wide), and its text with it.
 ``legends_over_data(fig)`` lists the legends that cover a drawn point or line segment of their axes.
 ``cut_off(fig)`` lists what is drawn partly outside the figure: a title, tick label or legend cut at
-its edge (a widget's figure is shown at its own size, with fixed margins, not trimmed to its content).
+its edge (a widget's figure is shown at its own size, with fixed margins, not trimmed to its content);
+``legends_outside_axes(fig)`` the legends that reach past their own axes.
 """
 
 from __future__ import annotations
@@ -107,6 +108,24 @@ def cut_off(fig, tol: float = 1.0) -> list[str]:
     for leg in fig.legends:
         if leg.get_visible():
             check("figure legend", leg.get_window_extent(r))
+    return found
+
+
+def legends_outside_axes(fig, tol: float = 1.0) -> list[str]:
+    """Legends placed inside their axes (a ``loc``, no ``bbox_to_anchor``) that reach more than ``tol``
+    pixels past the axes box, over the tick labels or the next panel: too many columns for the panel.
+    A legend anchored outside on purpose (``bbox_to_anchor``) is not listed."""
+    r = _renderer(fig)
+    found = []
+    for ax in fig.axes:
+        leg = ax.get_legend()
+        if leg is None or not leg.get_visible() or leg._bbox_to_anchor is not None:   # no public getter
+            continue
+        lb, ab = leg.get_window_extent(r), ax.get_window_extent(r)
+        over = {"left": ab.x0 - lb.x0, "right": lb.x1 - ab.x1, "bottom": ab.y0 - lb.y0, "top": lb.y1 - ab.y1}
+        sides = [f"{side} (by {px:.0f} px)" for side, px in over.items() if px > tol]
+        if sides:
+            found.append(f"legend of {ax.get_title()[:40]!r}: {', '.join(sides)}")
     return found
 
 

@@ -19,7 +19,8 @@ notebook), a readout without NaN/inf, a matplotlib Figure, and for a refused com
 At the defaults and every corner setting, nothing may be drawn past the figure's edge
 (:func:`projector.cut_off`): a widget's figure is shown at its own size with fixed margins, so a
 title that grows with its numbers (``54345 distinct``), or a y label outside a narrow margin, is cut
-in the browser.
+in the browser; and no legend placed in its axes may reach past them
+(:func:`projector.legends_outside_axes`: three columns over the tick labels).
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from matplotlib.figure import Figure
 from helpers.manifest import all_widgets
 from helpers.plotting import FigurePool, reusing
 from helpers.widgets import REFUSED, finite_readout
-from projector import cut_off
+from projector import cut_off, legends_outside_axes
 
 #: Random combinations per widget in the fast test and in the slow one.
 N_RANDOM_FAST = 3
@@ -129,7 +130,7 @@ def test_widget_figure_fits_at_defaults_and_corners(widget):
             warnings.simplefilter("ignore")            # test_widget_at_every_corner checks the warnings
             with reusing(pool):
                 figure = widget.render(**params).figure
-        found = cut_off(figure)
+        found = cut_off(figure) + legends_outside_axes(figure)
         if found:
             cut[repr(params)] = found
     plt.close("all")

@@ -1086,7 +1086,7 @@ def leakage_figure(d: LeakageData):
     ax2.set_xlabel("frequency f (Hz), fs = 1000 Hz")
     ax2.set_ylabel("amplitude (dB re highest peak)")
     ax2.set_title("amplitude spectrum")
-    ax2.legend(loc="upper right", ncols=3, fontsize=10)
+    ax2.legend(loc="upper right", ncols=2, fontsize=10)            # three columns ran past the axes
     fast_axes((ax1, ax2))
     return fig
 
@@ -1248,7 +1248,7 @@ def filter_figure(d: FilterData):
     ax.set_xlabel("time t (ms)")
     ax.set_ylabel("value")
     ax.set_title("test signal")
-    ax.legend(loc="upper right", ncols=3, fontsize=10)
+    ax.legend(loc="upper right", ncols=2, fontsize=10)             # three columns ran past the axes
     fast_axes(axes[:5])
     return fig
 

@@ -146,13 +146,13 @@ def qr_figure(run: TrackingRun, *, q_over_r: float, r_filter: float, q_true: flo
         err = run.xs[:, i] - kf.x[:, i]
         sd = np.sqrt(kf.P[:, i, i])
         ax.fill_between(t, -2 * sd, 2 * sd, color="tab:blue", alpha=0.25, label=r"$\pm 2\sigma$ of filter")
-        ax.plot(t, err, color="black", lw=1.0, label="truth - estimate")
+        ax.plot(t, err, color="black", lw=1.0, label=r"error $x - \hat{x}$")
         ax.set_xlabel("time (s)")
         ax.set_ylabel(f"{name} error ({unit})")
         ax.set_title(f"{name}: RMSE {run.rmse[i]:.3g} {unit}")
         lim = max(float(np.max(np.abs(err))), 2 * float(np.max(sd)), 1e-6)
         ax.set_ylim(-1.6 * lim, 1.6 * lim)       # the top third is kept free for the legend
-        ax.legend(loc="upper left", fontsize=10, ncol=2, frameon=False)
+        ax.legend(loc="upper left", fontsize=10, ncol=2, frameon=False, handlelength=1.5, columnspacing=1.0)
     ax = axes[0, 2]
     s = np.sqrt(kf.S[:, 0, 0])
     ax.fill_between(t, -2 * s, 2 * s, color="tab:orange", alpha=0.3, label=r"$\pm 2\sqrt{P_{yy}}$")
