@@ -85,19 +85,23 @@ def legends_over_data(fig, margin: float = 2.0) -> list[str]:
     return hits
 
 
+def _sides_past(bb, box, tol: float) -> str:
+    """``"right (by 12 px), top (by 3 px)"``: the sides where ``bb`` reaches more than ``tol`` pixels past ``box``."""
+    over = {"left": box.x0 - bb.x0, "right": bb.x1 - box.x1, "bottom": box.y0 - bb.y0, "top": bb.y1 - box.y1}
+    return ", ".join(f"{side} (by {px:.0f} px)" for side, px in over.items() if px > tol)
+
+
 def cut_off(fig, tol: float = 1.0) -> list[str]:
     """``["axes 'title': right (by 12 px)", ...]``: each axes (its title, labels, tick labels, legend and
     unclipped texts, as matplotlib's tight bounding box counts them), figure text and figure legend
     that reaches more than ``tol`` pixels past an edge of the figure."""
     r = _renderer(fig)
-    W, H = fig.bbox.width, fig.bbox.height
     found = []
 
     def check(name, bb):
-        over = {"left": -bb.x0, "right": bb.x1 - W, "bottom": -bb.y0, "top": bb.y1 - H}
-        sides = [f"{side} (by {px:.0f} px)" for side, px in over.items() if px > tol]
+        sides = _sides_past(bb, fig.bbox, tol)
         if sides:
-            found.append(f"{name}: {', '.join(sides)}")
+            found.append(f"{name}: {sides}")
 
     for i, ax in enumerate(fig.axes):
         if ax.get_visible():
@@ -121,11 +125,9 @@ def legends_outside_axes(fig, tol: float = 1.0) -> list[str]:
         leg = ax.get_legend()
         if leg is None or not leg.get_visible() or leg._bbox_to_anchor is not None:   # no public getter
             continue
-        lb, ab = leg.get_window_extent(r), ax.get_window_extent(r)
-        over = {"left": ab.x0 - lb.x0, "right": lb.x1 - ab.x1, "bottom": ab.y0 - lb.y0, "top": lb.y1 - ab.y1}
-        sides = [f"{side} (by {px:.0f} px)" for side, px in over.items() if px > tol]
+        sides = _sides_past(leg.get_window_extent(r), ax.get_window_extent(r), tol)
         if sides:
-            found.append(f"legend of {ax.get_title()[:40]!r}: {', '.join(sides)}")
+            found.append(f"legend of {ax.get_title()[:40]!r}: {sides}")
     return found
 
 

@@ -135,3 +135,22 @@ def test_widget_figure_fits_at_defaults_and_corners(widget):
             cut[repr(params)] = found
     plt.close("all")
     assert not cut, f"{widget.name}: drawn past the figure's edge: {cut}"
+
+
+def test_fit_checks_find_a_cut_title_and_a_legend_past_its_axes():
+    from helpers.plotting import fixed_figure
+
+    fig, ax = fixed_figure(1, 1, figsize=(3.0, 2.0), left=0.2, right=0.95, bottom=0.2, top=0.8)
+    ax.plot([0, 1], [0, 1], label="a line")
+    ax.legend(loc="upper left")
+    assert cut_off(fig) == [] and legends_outside_axes(fig) == []
+    ax.set_title("a title far too long for a figure three inches wide")
+    for k in range(2):
+        ax.plot([0, 1], [k, 1], label=f"another line {k}")
+    ax.legend(loc="upper left", ncols=3)
+    cut, legend = cut_off(fig), legends_outside_axes(fig)
+    assert len(cut) == 1 and "left (by" in cut[0] and "right (by" in cut[0], cut
+    assert len(legend) == 1 and legend[0].startswith("legend of 'a title far") and "right (by" in legend[0], legend
+    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), labels=["anchored outside on purpose"])
+    assert legends_outside_axes(fig) == []
+    plt.close(fig)
