@@ -121,7 +121,9 @@ UI_IN_TEST ?= UI_RUN=widgets
 # 342 s -> 158 s; 03: 30.6 s -> 12.7 s), with the same 249 of 249 text outputs identical.
 # What the quick tier then does not check is that every static figure draws: the full tier (CI)
 # and `make notebooks` draw them all, and the browser suite draws every widget's figures.
-NB_IPYTHONDIR := $(VENV)/ipython-nbval-quick
+# (an absolute path: the kernels start in notebooks/, where a relative one names no writable directory
+# and IPython silently falls back to a temporary, empty profile)
+NB_IPYTHONDIR := $(CURDIR)/$(VENV)/ipython-nbval-quick
 NB_ENV := IPYTHONDIR=$(NB_IPYTHONDIR)
 NB_PROFILE := mkdir -p $(NB_IPYTHONDIR)/profile_default && \
   echo 'c.InlineBackend.figure_formats = set()' > $(NB_IPYTHONDIR)/profile_default/ipython_kernel_config.py;

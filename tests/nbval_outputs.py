@@ -26,7 +26,8 @@ widget, which the committed notebook replaces by a placeholder line (``tests/nbt
 nbval sees as the cell's own stream; the readouts are unit-tested headlessly (``tests/test_widgets.py`` and the chapter tests).
 
 The terminal summary gives ``text outputs: N cells compared ...: I identical, R within last-digit
-round-off, F differ; W widget cells not compared``.
+round-off, F differ; W widget cells not compared``, and how many figures were drawn to PNG and how many
+shown as their text line only (the quick tier of ``make test`` draws none).
 """
 
 from __future__ import annotations
@@ -49,7 +50,18 @@ WIDGET_PLACEHOLDER = "[interactive widget: run this cell in JupyterLab to use th
 #: A printed number: optional sign, digits with an optional fraction, optional exponent.
 NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
 
-_counts = {"widget": 0, "compared": 0, "identical": 0, "roundoff": 0, "differ": 0}
+_counts = {"widget": 0, "compared": 0, "identical": 0, "roundoff": 0, "differ": 0, "png": 0, "figure_text": 0}
+
+
+def _count_figures(outputs) -> None:
+    """Figures drawn to PNG, and figures shown as their text line only (the quick tier's kernels draw none:
+    ``NB_IPYTHONDIR`` in the Makefile); the summary prints both, so a profile that did not load shows."""
+    for out in outputs:
+        data = out.get("data", {})
+        if "image/png" in data:
+            _counts["png"] += 1
+        elif str(data.get("text/plain", "")).startswith("<Figure size"):
+            _counts["figure_text"] += 1
 
 
 def _exact() -> bool:
@@ -119,7 +131,10 @@ def pytest_runtest_makereport(item, call):
     report = outcome.get_result()
     if IPyNbCell is None or not isinstance(item, IPyNbCell) or call.when != "call" or not report.passed:
         return
-    if item.test_outputs is None or item.options.get("check"):    # unrun, or compared by nbval itself
+    if item.test_outputs is None:
+        return
+    _count_figures(item.test_outputs)
+    if item.options.get("check"):                                 # compared by nbval itself
         return
     if dict(find_comment_markers(item.cell.source)).get("check") is False or item.cell.execution_count is None:
         return
@@ -157,3 +172,5 @@ def pytest_terminal_summary(terminalreporter):
             f"({'exact' if _exact() else 'last printed digit may differ'}): {c['identical']} identical, "
             f"{c['roundoff']} within last-digit round-off, {c['differ']} differ; "
             f"{c['widget']} widget cells not compared (their readouts are unit-tested)")
+        terminalreporter.write_line(
+            f"figures: {c['png']} drawn to PNG, {c['figure_text']} shown as their text line only (not drawn)")
