@@ -90,8 +90,7 @@ SLOW_TESTS = {
     "test_covariance_symmetric_psd_over_1e5_steps": "10^5 filter steps per form (12 s)",
     # the next ones: >= 4.5 s each in the quick tier (pytest --durations=60 -m "not slow", one core, the
     # other core busy; 2-core Xeon 2.0 GHz, 2026-12-16): 147 s of its 416 s
-    "test_widget_at_every_corner": "every widget at every corner of its sliders (about 50 s)",
-    "test_widget_figure_fits_at_defaults_and_corners": "every widget drawn at its corners and measured (80 s)",
+    "test_widget_at_every_corner": "every widget at every corner of its sliders, drawn and measured (about 110 s)",
     "test_widget_moves_and_random_settings_give_finite_one_line_readouts": "ch. 3's widgets at random settings (13 s)",
     "test_ml_estimate_of_R_is_within_its_cramer_rao_band_over_seeded_trials": "seeded ML trials (12 s)",
     "test_surface_complement_and_pd_figures_on_a_projector": "ch. 12's surfaces drawn and measured (12 s)",

@@ -68,8 +68,9 @@ def random_settings(widget, n: int, seed: int) -> list[dict]:
     return [{name: c.sample(rng) for name, c in widget.controls.items()} for _ in range(n)]
 
 
-def check_render(widget, pool, params) -> bool:
-    """Render ``params``; assert the contract of the module docstring; return whether it was refused."""
+def check_render(widget, pool, params, fits: bool = False) -> bool:
+    """Render ``params``; assert the contract of the module docstring (with ``fits``, also that nothing
+    is drawn past the figure's edge or a legend's axes); return whether it was refused."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         with reusing(pool):
@@ -84,12 +85,16 @@ def check_render(widget, pool, params) -> bool:
     if result.refused:
         assert result.readout.startswith(REFUSED) and len(result.readout) > len(REFUSED) + 5, where
         assert any(REFUSED in t.get_text() for ax in result.figure.axes for t in ax.texts), where
+    if fits:
+        found = cut_off(result.figure) + legends_outside_axes(result.figure)
+        assert not found, f"{where}: drawn past the figure's edge: {found}"
     return result.refused
 
 
-def _run(widget, settings) -> int:
+def _run(widget, settings, fits: int = 0) -> int:
+    """Render the defaults, then ``settings``; the first ``fits`` of those renders are also checked to fit."""
     pool = FigurePool()
-    refused = sum(check_render(widget, pool, p) for p in [{}] + settings)
+    refused = sum(check_render(widget, pool, p, fits=i < fits) for i, p in enumerate([{}] + settings))
     plt.close("all")
     return refused
 
@@ -110,8 +115,9 @@ def test_covering_design_reaches_every_corner():
 
 @pytest.mark.parametrize("widget", [w for _, w in WIDGETS], ids=IDS)
 def test_widget_at_every_corner(widget):
-    settings = corner_settings(widget) + random_settings(widget, N_RANDOM_FAST, seed=20)
-    refused = _run(widget, settings)
+    corners = corner_settings(widget)
+    settings = corners + random_settings(widget, N_RANDOM_FAST, seed=20)
+    refused = _run(widget, settings, fits=1 + len(corners))       # the defaults and the corners fit
     assert refused < len(settings) + 1, f"{widget.name}: every corner setting was refused"
 
 
@@ -119,22 +125,6 @@ def test_widget_at_every_corner(widget):
 @pytest.mark.parametrize("widget", [w for _, w in WIDGETS], ids=IDS)
 def test_widget_at_random_combinations(widget):
     _run(widget, random_settings(widget, N_RANDOM, seed=2020))
-
-
-@pytest.mark.parametrize("widget", [w for _, w in WIDGETS], ids=IDS)
-def test_widget_figure_fits_at_defaults_and_corners(widget):
-    pool = FigurePool()
-    cut = {}
-    for params in [{}] + corner_settings(widget):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")            # test_widget_at_every_corner checks the warnings
-            with reusing(pool):
-                figure = widget.render(**params).figure
-        found = cut_off(figure) + legends_outside_axes(figure)
-        if found:
-            cut[repr(params)] = found
-    plt.close("all")
-    assert not cut, f"{widget.name}: drawn past the figure's edge: {cut}"
 
 
 def test_fit_checks_find_a_cut_title_and_a_legend_past_its_axes():
